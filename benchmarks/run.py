@@ -876,14 +876,21 @@ def bench_synthesis(tab, cfg, reference, model):
     )
     import clarabel
 
-    def clarabel_only():
+    def clarabel_new():
         s = fast._settings_obj()  # FastSynthesis's own Clarabel settings
         clarabel.DefaultSolver(fast._P, fast._q, Acon, fast._b, fast._cones, s).solve()
 
     tab.add(
         group,
-        "  FastSynthesis: Clarabel setup + solve",
-        measure(clarabel_only, repeats=reps),
+        "  Clarabel: new solver, solved to its tolerances",
+        measure(clarabel_new, repeats=reps),
+        unit="ms",
+        scale=1e3,
+    )
+    tab.add(
+        group,
+        "  FastSynthesis: refill + in-place update + solve, early stop",
+        measure(lambda: fast._clarabel(new.A, new.B, 0.0, early=True), repeats=reps),
         unit="ms",
         scale=1e3,
     )

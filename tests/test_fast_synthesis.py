@@ -121,3 +121,108 @@ def test_wrong_shapes_refused():
     model = robot_model()
     with pytest.raises(InvalidInputError, match="B: expected shape"):
         FastSynthesis(16, 3, 2).solve(model.A, model.B[:, :, :1])
+
+
+def _unsvec(v: np.ndarray, n: int) -> np.ndarray:
+    """Inverse of Clarabel's svec (upper triangle by columns, off-diagonals times sqrt 2)."""
+    S = np.zeros((n, n))
+    k = 0
+    for q in range(n):
+        for p in range(q + 1):
+            S[p, q] = S[q, p] = v[k] / (1.0 if p == q else np.sqrt(2.0))
+            k += 1
+    return S
+
+
+@pytest.mark.parametrize("conditions", ["tanaka-wang", "tuan", "all-pairs"])
+def test_conic_matrix_is_the_lmis(conditions):
+    """``b - A x`` unpacks, block by block, to the LMIs written out directly in numpy."""
+    model = random_model(r=3, n=3, m=2, seed=11)
+    r, n, m = model.B.shape
+    fast = FastSynthesis(r, n, m, conditions=conditions)
+    alpha = 0.37
+    Acon = fast._matrix(model.A, model.B, alpha).toarray()
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(n, n))
+    X = X + X.T
+    M = rng.normal(size=(r, m, n))
+    x = np.concatenate([X[np.triu_indices(n)[1], np.triu_indices(n)[0]], M.ravel()])
+    # the variable order of FastSynthesis: svec positions (p <= q, by columns), then M row-major
+    x[:6] = [X[p, q] for q in range(n) for p in range(q + 1)]
+    s = -(Acon @ x)  # the cone slack of A x + s = b, without b
+    blocks = [_unsvec(s[k * 6 : (k + 1) * 6], n) for k in range(len(s) // 6)]
+
+    def He(i, j):
+        G = model.A[i] @ X - model.B[i] @ M[j]
+        return G + G.T
+
+    want = [X]
+    want += [He(i, i) + 2 * alpha * X for i in range(r)]
+    if conditions == "tanaka-wang":
+        want += [He(i, j) + He(j, i) + 4 * alpha * X for i in range(r) for j in range(i + 1, r)]
+    elif conditions == "tuan":
+        t = 2.0 / (r - 1)
+        want += [
+            t * He(i, i) + He(i, j) + He(j, i) + 2 * alpha * (t + 2) * X
+            for i in range(r)
+            for j in range(r)
+            if i != j
+        ]
+    else:
+        want += [He(i, j) + 2 * alpha * X for i in range(r) for j in range(r) if i != j]
+    assert len(blocks) == len(want)
+    for got, exp in zip(blocks, want):
+        np.testing.assert_allclose(-got if exp is not X else got, exp, atol=1e-12)
+
+
+def test_redesign_is_independent_of_what_was_solved_before():
+    """The solver is updated in place; its answer equals a new solver's, bit for bit."""
+    lo = np.array([-12.1, 0.66, -0.2, -0.2])
+    hi = np.array([12.1, 3.0, 0.2, 0.2])
+    a, b = robot_with_bounds(lo, hi), robot_with_bounds(1.3 * lo, 1.3 * hi)
+    used = FastSynthesis(16, 3, 2)
+    used.solve(a.A, a.B)
+    used.solve(a.A, a.B, decay_rate=0.8)
+    again = used.solve(b.A, b.B)
+    fresh = FastSynthesis(16, 3, 2).solve(b.A, b.B)
+    assert again.certified and fresh.certified
+    np.testing.assert_array_equal(again.F, fresh.F)
+    np.testing.assert_array_equal(again.P, fresh.P)
+
+
+def test_new_nonzero_entries_get_a_new_pattern():
+    """A model with nonzeros where the first had structural zeros is still solved exactly."""
+    sparse = robot_model()
+    dense = random_model(r=16, n=3, m=2, seed=2)
+    fast = FastSynthesis(16, 3, 2)
+    first = fast.solve(sparse.A, sparse.B)
+    second = fast.solve(dense.A, dense.B)
+    assert first.certified
+    ref = synthesize(dense, diagnose=False)
+    assert second.certified == ref.certified
+    if second.certified:
+        assert certify((second.F, second.P), dense).passed
+
+
+def test_early_stop_keeps_verdicts_and_margins():
+    """Stopping once primal feasible: same verdicts, certified margins as large."""
+    for make, opts in MODELS.values():
+        model = make()
+        r, n, m = model.B.shape
+        early = FastSynthesis(r, n, m, **opts).solve(model.A, model.B)
+        full = FastSynthesis(r, n, m, stop_when_feasible=False, **opts).solve(model.A, model.B)
+        assert early.certified == full.certified
+        assert early.status == full.status
+        if full.certified:
+            assert early.certificate.margin >= 0.5 * full.certificate.margin
+            assert certify((early.F, early.P), model, **opts).passed
+
+
+def test_pickled_problem_solves_the_same():
+    import pickle
+
+    model = robot_model()
+    fast = FastSynthesis(16, 3, 2, decay_rate=0.3)
+    d0 = fast.solve(model.A, model.B)
+    copy = pickle.loads(pickle.dumps(fast))
+    np.testing.assert_array_equal(copy.solve(model.A, model.B).F, d0.F)
