@@ -197,3 +197,26 @@ def test_record_every_must_divide_the_steps(circle, bad):
 
     with pytest.raises(InvalidInputError, match="record_every"):
         simulate(circle, ClassicalController(), np.zeros(3), dt=0.01, record_every=bad)
+
+
+def test_rotation_by_small_angles_is_libm_to_a_few_ulp():
+    """`_rotate` (Taylor cos/sin of the increment) against libm's cos/sin of the sum."""
+    rng = np.random.default_rng(3)
+    t = rng.uniform(-4.0, 4.0, 2000)
+    d = np.concatenate([rng.uniform(-0.5, 0.5, 1000), rng.uniform(-3.0, 3.0, 1000)])
+    got = np.array([K._rotate(np.cos(a), np.sin(a), b) for a, b in zip(t, d)])
+    np.testing.assert_allclose(got[:, 0], np.cos(t + d), rtol=0, atol=2e-15)
+    np.testing.assert_allclose(got[:, 1], np.sin(t + d), rtol=0, atol=2e-15)
+
+
+def test_sinc_from_a_given_sine_matches_sinc():
+    """`_sinc_of` (angle-difference sine, series near 0) against `fuzzypdc.robot.sinc`."""
+    rng = np.random.default_rng(4)
+    a = np.concatenate(
+        [rng.uniform(-np.pi, np.pi, 2000), 10.0 ** rng.uniform(-12, -1, 500), [0.0, 1e-2]]
+    )
+    tr = rng.uniform(-3, 3, a.size)
+    th = tr - a
+    sin_a = np.sin(tr) * np.cos(th) - np.cos(tr) * np.sin(th)  # as the kernel forms it
+    got = np.array([K._sinc_of(x, s) for x, s in zip(a, sin_a)])
+    np.testing.assert_allclose(got, sinc(a), rtol=1e-13, atol=0)

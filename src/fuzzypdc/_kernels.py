@@ -394,6 +394,68 @@ def _sinc(a):
 
 
 @_jit(inline="always")
+def _sinc_of(a, sin_a):
+    """``sin(a) / a`` from ``sin a`` computed elsewhere (no libm call).
+
+    ``sin_a`` comes from the angle-difference formula, exact to a few ulp in absolute terms; for
+    ``|a| < 1e-2`` that would be a large relative error, so the series is used there instead
+    (terms to ``a^8``: the first dropped one is below 1e-22).  Both agree with `_sinc` to about
+    1e-14 relative.
+    """
+    if abs(a) < 1e-2:
+        a2 = a * a
+        return 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))
+    return sin_a / a
+
+
+@_jit(inline="always")
+def _rotate(c, s, d):
+    """``(cos(t + d), sin(t + d))`` from ``c = cos t``, ``s = sin t``: one libm call saved each.
+
+    For ``|d| < 0.5`` (an RK4 stage turns the heading by ``h omega``, far less) ``cos d`` and
+    ``sin d`` are their Taylor polynomials (to ``d^14`` and ``d^15``; the first dropped terms
+    are below 1e-18), otherwise libm's.  The result agrees with libm's ``cos(t + d)`` to a few
+    ulp.
+    """
+    if abs(d) < 0.5:
+        d2 = d * d
+        cd = 1.0 - d2 / 2.0 * (
+            1.0
+            - d2
+            / 12.0
+            * (
+                1.0
+                - d2
+                / 30.0
+                * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0 * (1.0 - d2 / 182.0))))
+            )
+        )
+        sd = d * (
+            1.0
+            - d2
+            / 6.0
+            * (
+                1.0
+                - d2
+                / 20.0
+                * (
+                    1.0
+                    - d2
+                    / 42.0
+                    * (
+                        1.0
+                        - d2 / 72.0 * (1.0 - d2 / 110.0 * (1.0 - d2 / 156.0 * (1.0 - d2 / 210.0)))
+                    )
+                )
+            )
+        )
+    else:
+        cd = math.cos(d)
+        sd = math.sin(d)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@_jit(inline="always")
 def _error(x, y, th, c, s, xr, yr, tr):
     dx = xr - x
     dy = yr - y
@@ -404,14 +466,16 @@ def _error(x, y, th, c, s, xr, yr, tr):
 def _pdc_gain(ex, ey, et, vr, wr, low, high, slack, bits, F6, counts, i, count):
     """``u_B = -K(z) e`` of the type-1 PDC, with the premise excursions counted in ``counts[i]``."""
     g0 = min(max((wr - low[0]) / (high[0] - low[0]), 0.0), 1.0)
-    return _pdc_gain_g0(g0, ex, ey, et, vr, wr, low, high, slack, bits, F6, counts, i, count)
+    return _pdc_gain_g0(
+        g0, _sinc(et), ex, ey, et, vr, wr, low, high, slack, bits, F6, counts, i, count
+    )
 
 
 @_jit(inline="always")
-def _pdc_gain_g0(g0, ex, ey, et, vr, wr, low, high, slack, bits, F6, counts, i, count):
-    """`_pdc_gain` with the grade of ``z_0 = omega_R`` given (a function of the reference)."""
+def _pdc_gain_g0(g0, sc, ex, ey, et, vr, wr, low, high, slack, bits, F6, counts, i, count):
+    """`_pdc_gain` with the grade of ``z_0 = omega_R`` and ``sc = sinc(e_theta)`` given."""
     z0 = wr
-    z1 = vr * _sinc(et)
+    z1 = vr * sc
     z2 = ey
     z3 = ex
     g1 = min(max((z1 - low[1]) / (high[1] - low[1]), 0.0), 1.0)
@@ -466,7 +530,7 @@ def _pdc_gain_g0(g0, ex, ey, et, vr, wr, low, high, slack, bits, F6, counts, i, 
 
 @_jit(inline="always")
 def _control(
-    kind, ex, ey, et, cos_et, vr, wr, ra, rb, params, low, high, slack, bits, F6, counts, i
+    kind, ex, ey, et, cos_et, sin_et, vr, wr, ra, rb, params, low, high, slack, bits, F6, counts, i
 ):
     """Total command ``(v, omega)`` = feedforward + feedback of the law ``kind``.
 
@@ -477,7 +541,23 @@ def _control(
         u1 = ra * ex
         u2 = rb * ey + ra * et
     else:
-        u1, u2 = _pdc_gain_g0(ra, ex, ey, et, vr, wr, low, high, slack, bits, F6, counts, i, True)
+        u1, u2 = _pdc_gain_g0(
+            ra,
+            _sinc_of(et, sin_et),
+            ex,
+            ey,
+            et,
+            vr,
+            wr,
+            low,
+            high,
+            slack,
+            bits,
+            F6,
+            counts,
+            i,
+            True,
+        )
     return vr * cos_et + u1, wr + u2
 
 
@@ -505,25 +585,31 @@ def _apply(v, w, geometry, mismatch):
 
 # fmt: off
 @_jit(inline="always")
-def _stage(x, y, th, j, col, nx, ny, nt, has_noise, kind, params, low, high, slack, bits, F6,
-           ref, geometry, mismatch, counts, i):
-    """One RK4 stage of one robot: derivative, commands, the measured error and ``cos, sin``."""
-    c = math.cos(th)
-    s = math.sin(th)
+def _stage(x, y, th, c, s, j, col, nx, ny, nt, cn, sn, has_noise, kind, params, low, high,
+           slack, bits, F6, ref, geometry, mismatch, counts, i):
+    """One RK4 stage of one robot: derivative, commands and the measured error.
+
+    ``c, s`` are ``cos th, sin th`` and ``cn, sn`` those of the heading noise ``nt``; the
+    sine and cosine of ``e_theta = theta_R - theta`` follow by the angle-difference formulas,
+    so a stage makes no libm call of its own.
+    """
     xr, yr, tr = ref[0, j, col], ref[1, j, col], ref[2, j, col]
     cr, sr = ref[5, j, col], ref[6, j, col]
     if has_noise:
-        tm = th + nt
-        cm, sm = math.cos(tm), math.sin(tm)
-        ex, ey, et = _error(x + nx, y + ny, tm, cm, sm, xr, yr, tr)
+        cm = c * cn - s * sn
+        sm = s * cn + c * sn
+        ex, ey, et = _error(x + nx, y + ny, th + nt, cm, sm, xr, yr, tr)
         cos_et = cr * cm + sr * sm
+        sin_et = sr * cm - cr * sm
     else:
         ex, ey, et = _error(x, y, th, c, s, xr, yr, tr)
         cos_et = cr * c + sr * s
-    vc, wc = _control(kind, ex, ey, et, cos_et, ref[3, j, col], ref[4, j, col], ref[7, j, col],
-                      ref[8, j, col], params, low, high, slack, bits, F6, counts, i)
+        sin_et = sr * c - cr * s
+    vc, wc = _control(kind, ex, ey, et, cos_et, sin_et, ref[3, j, col], ref[4, j, col],
+                      ref[7, j, col], ref[8, j, col], params, low, high, slack, bits, F6, counts,
+                      i)
     v, w, sat = _apply(vc, wc, geometry, mismatch)
-    return v * c, v * s, w, vc, wc, v, w, sat, c, s, ex, ey, et
+    return v * c, v * s, w, vc, wc, v, w, sat, ex, ey, et
 
 
 @_jit()
@@ -544,6 +630,7 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
     hh = 0.5 * h
     h6 = h / 6
     nx = ny = nt = 0.0
+    cn, sn = 1.0, 0.0
     for k in range(K):
         j = 2 * k
         rec = k % every == 0
@@ -554,9 +641,13 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
             x, y, th = X[ii], Y[ii], TH[ii]
             if has_noise:
                 nx, ny, nt = noise[k, i, 0], noise[k, i, 1], noise[k, i, 2]
-            d1x, d1y, d1t, vc, wc, v, w, sat, c, s, ex, ey, et = _stage(
-                x, y, th, j, col, nx, ny, nt, has_noise, kind, params, low, high, slack, bits,
-                F6, ref, geometry, mismatch, counts, i)
+                cn, sn = math.cos(nt), math.sin(nt)
+            # the two libm calls of the step; stages 2-4 rotate them by their small increment
+            c = math.cos(th)
+            s = math.sin(th)
+            d1x, d1y, d1t, vc, wc, v, w, sat, ex, ey, et = _stage(
+                x, y, th, c, s, j, col, nx, ny, nt, cn, sn, has_noise, kind, params, low, high,
+                slack, bits, F6, ref, geometry, mismatch, counts, i)
             if rec:
                 xr, yr, tr = ref[0, j, col], ref[1, j, col], ref[2, j, col]
                 o_q[kr, i, 0] = x
@@ -579,15 +670,21 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
                 o_sat[kr, i] = sat
             if k == K - 1:
                 continue
-            d2x, d2y, d2t, _, _, _, _, _, _, _, _, _, _ = _stage(
-                x + hh * d1x, y + hh * d1y, th + hh * d1t, j + 1, col, nx, ny, nt, has_noise,
-                kind, params, low, high, slack, bits, F6, ref, geometry, mismatch, counts, i)
-            d3x, d3y, d3t, _, _, _, _, _, _, _, _, _, _ = _stage(
-                x + hh * d2x, y + hh * d2y, th + hh * d2t, j + 1, col, nx, ny, nt, has_noise,
-                kind, params, low, high, slack, bits, F6, ref, geometry, mismatch, counts, i)
-            d4x, d4y, d4t, _, _, _, _, _, _, _, _, _, _ = _stage(
-                x + h * d3x, y + h * d3y, th + h * d3t, j + 2, col, nx, ny, nt, has_noise,
-                kind, params, low, high, slack, bits, F6, ref, geometry, mismatch, counts, i)
+            c2, s2 = _rotate(c, s, hh * d1t)
+            d2x, d2y, d2t, _, _, _, _, _, _, _, _ = _stage(
+                x + hh * d1x, y + hh * d1y, th + hh * d1t, c2, s2, j + 1, col, nx, ny, nt, cn,
+                sn, has_noise, kind, params, low, high, slack, bits, F6, ref, geometry, mismatch,
+                counts, i)
+            c3, s3 = _rotate(c, s, hh * d2t)
+            d3x, d3y, d3t, _, _, _, _, _, _, _, _ = _stage(
+                x + hh * d2x, y + hh * d2y, th + hh * d2t, c3, s3, j + 1, col, nx, ny, nt, cn,
+                sn, has_noise, kind, params, low, high, slack, bits, F6, ref, geometry, mismatch,
+                counts, i)
+            c4, s4 = _rotate(c, s, h * d3t)
+            d4x, d4y, d4t, _, _, _, _, _, _, _, _ = _stage(
+                x + h * d3x, y + h * d3y, th + h * d3t, c4, s4, j + 2, col, nx, ny, nt, cn, sn,
+                has_noise, kind, params, low, high, slack, bits, F6, ref, geometry, mismatch,
+                counts, i)
             X[ii] = x + h6 * (d1x + 2 * d2x + 2 * d3x + d4x)
             Y[ii] = y + h6 * (d1y + 2 * d2y + 2 * d3y + d4y)
             TH[ii] = th + h6 * (d1t + 2 * d2t + 2 * d3t + d4t)
