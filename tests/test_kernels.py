@@ -220,3 +220,71 @@ def test_sinc_from_a_given_sine_matches_sinc():
     sin_a = np.sin(tr) * np.cos(th) - np.cos(tr) * np.sin(th)  # as the kernel forms it
     got = np.array([K._sinc_of(x, s) for x, s in zip(a, sin_a)])
     np.testing.assert_allclose(got, sinc(a), rtol=1e-13, atol=0)
+
+
+def test_rules_in_another_order_take_the_general_loop(monkeypatch, circle):
+    """A `KernelSpec` with the rules permuted runs the general (per-rule) PDC loop: same law."""
+
+    class Permuted(PDCController):
+        def kernel_spec(self):
+            perm = np.random.default_rng(2).permutation(self.model.n_rules)
+            m = self.model
+            return K.KernelSpec(
+                "pdc-t1",
+                low=np.ascontiguousarray(m.low, dtype=float),
+                high=np.ascontiguousarray(m.high, dtype=float),
+                bits=np.ascontiguousarray(m.bits[perm], dtype=float),
+                F=np.ascontiguousarray(self.F[perm], dtype=float),
+                counter=self.region_counter,
+            )
+
+    base = _pdc(omega=(0.4, 1.2))
+    ctrl = Permuted(base.model, base.F)
+    assert K._bits_arg(ctrl.kernel_spec().bits).shape == (16, 4)  # not the standard order
+    fast, slow = _both(monkeypatch, circle, ctrl, E0, dt=0.005, pose_noise_std=[0.01] * 3)
+    _assert_same(fast, slow)
+    standard = simulate(circle, base, E0, dt=0.005, pose_noise_std=[0.01] * 3)
+    _assert_same(fast, standard)
+
+
+class WrappedCircle(CircleFamily):
+    """Circles whose theta_R is wrapped into [-pi, pi): it jumps by 2 pi once per turn.
+
+    With ``shared`` one circle of radius ``radii[0]`` for every robot (fields of shape t.shape).
+    """
+
+    duration = 2.0
+
+    def __init__(self, radii, speed=1.0, shared=False):
+        super().__init__(radii, speed)
+        self.shared = shared
+
+    def sample(self, t):
+        out = super().sample(t)
+        out.theta_R = (out.theta_R + np.pi) % (2 * np.pi) - np.pi
+        if self.shared:
+            for name in ("x_R", "y_R", "theta_R", "v_R", "omega_R", "kappa"):
+                setattr(out, name, getattr(out, name)[..., 0])
+        return out
+
+
+@pytest.mark.parametrize("shared", [True, False], ids=["one-path", "path-per-robot"])
+@pytest.mark.parametrize("make", [ClassicalController, _pdc], ids=["classical", "pdc"])
+def test_heading_error_wrapped_across_the_jump(monkeypatch, make, shared):
+    """theta_R - theta passes -2 pi: the kernel's scalar fix-up of the wrap gives numpy's."""
+    ref = WrappedCircle([0.5] * 3, shared=shared)  # omega_R = 2: theta_R passes pi at 1.57 s
+    assert np.ptp(ref.sample(np.linspace(0, 2, 201)).theta_R) > 6.0
+    fast, slow = _both(monkeypatch, ref, make(), E0, dt=0.004)
+    _assert_same(fast, slow)
+    raw = fast.q_R[..., 2] - fast.q[..., 2]
+    assert np.abs(raw).max() > np.pi  # the wrap was needed (the fix-up ran) ...
+    assert np.abs(fast.e[..., 2]).max() <= np.pi  # ... and the recorded error is wrapped
+
+
+@pytest.mark.parametrize("make", [ClassicalController, _pdc], ids=["classical", "pdc"])
+def test_large_stage_turns_use_libm(monkeypatch, make):
+    """A stage turning by 0.5 rad or more (coarse dt, tight circle) takes the libm fix-up."""
+    ref = CircleFamily([0.08] * 3)  # omega_R = 12.5 rad/s: h omega_R = 0.625 at dt 0.05
+    fast, slow = _both(monkeypatch, ref, make(), E0, dt=0.05)
+    _assert_same(fast, slow)
+    assert np.abs(0.05 * fast.u[:-1, :, 1]).max() >= 0.5  # a stage turned that far

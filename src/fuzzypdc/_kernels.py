@@ -20,7 +20,7 @@ Kernel kinds
     counted per premise (the `~fuzzypdc.controllers.pdc.RegionCounter` semantics).
 
 A controller outside this module can use the fused loop by defining ``kernel_spec()`` returning
-a `KernelSpec` of one of these kinds (a new kind needs its law in `_control` below).
+a `KernelSpec` of one of these kinds (a new kind needs its law in loop B of `_block` below).
 """
 
 from __future__ import annotations
@@ -158,7 +158,7 @@ def run_closed_loop(spec: KernelSpec, fields, q0, noise, robot, plant, dt, K, *,
         ref[c] = fields[name].reshape(J, -1)
     # Quantities of the reference alone, once per stage time instead of once per robot and
     # stage: the heading's cos / sin (cos e_theta = cos(theta_R - theta) by the angle sum) and
-    # the law's reference-only terms, with the arithmetic of `_control` / `_pdc_gain`.
+    # the law's reference-only terms, with the arithmetic of `_block` / `_pdc_gain`.
     ref[5] = np.cos(ref[2])
     ref[6] = np.sin(ref[2])
     vr, wr = ref[3], ref[4]
@@ -261,23 +261,42 @@ def pdc_feedback(e, v_R, omega_R, low, high, bits, F, *, parallel=None):
     """
     n = e.shape[0]
     out = np.empty((n, 2))
+    bits = _bits_arg(bits)
+    F6 = F.reshape(F.shape[0], 6)
+    if n == 1:  # scalars cross into compiled code far more cheaply than arrays
+        out[0] = _pdc_single(
+            float(e[0, 0]),
+            float(e[0, 1]),
+            float(e[0, 2]),
+            float(v_R[0]),
+            float(omega_R[0]),
+            low,
+            high,
+            bits,
+            F6,
+        )
+        return out
     if parallel is None:
         parallel = n >= 2048
     fn = _pdc_batch_parallel if parallel else _pdc_batch_serial
-    fn(e, v_R, omega_R, low, high, _bits_arg(bits), F.reshape(F.shape[0], 6), out)
+    fn(e, v_R, omega_R, low, high, bits, F6, out)
     return out
 
 
 def _bits_arg(bits: np.ndarray) -> np.ndarray:
     """``bits`` for the kernels: an empty (0, 4) array stands for the standard 16-rule order."""
-    from .fuzzy import rule_bits
+    global _RULE_BITS_4
+    if bits is _STD_BITS or bits.shape != (16, 4):
+        return bits
+    if _RULE_BITS_4 is None:  # once: this runs on every call of a one-state evaluation
+        from .fuzzy import rule_bits
 
-    if bits.shape == (16, 4) and np.array_equal(bits > 0.5, rule_bits(4)):
-        return _STD_BITS
-    return bits
+        _RULE_BITS_4 = np.asarray(rule_bits(4), dtype=bool)
+    return _STD_BITS if np.array_equal(bits > 0.5, _RULE_BITS_4) else bits
 
 
 _STD_BITS = np.zeros((0, 4))
+_RULE_BITS_4 = None
 
 
 def warm_up() -> None:
@@ -528,94 +547,61 @@ def _pdc_gain_g0(g0, sc, ex, ey, et, vr, wr, low, high, slack, bits, F6, counts,
     return -(k0 * ex + k1 * ey + k2 * et), -(k3 * ex + k4 * ey + k5 * et)
 
 
-@_jit(inline="always")
-def _control(
-    kind, ex, ey, et, cos_et, sin_et, vr, wr, ra, rb, params, low, high, slack, bits, F6, counts, i
-):
-    """Total command ``(v, omega)`` = feedforward + feedback of the law ``kind``.
-
-    ``ra, rb``: the law's reference-only terms of `run_closed_loop` (classical: ``k_1`` and
-    ``k_2 sign(v_R)``; PDC: the grade of ``omega_R``).
-    """
-    if kind == 0:
-        u1 = ra * ex
-        u2 = rb * ey + ra * et
-    else:
-        u1, u2 = _pdc_gain_g0(
-            ra,
-            _sinc_of(et, sin_et),
-            ex,
-            ey,
-            et,
-            vr,
-            wr,
-            low,
-            high,
-            slack,
-            bits,
-            F6,
-            counts,
-            i,
-            True,
-        )
-    return vr * cos_et + u1, wr + u2
-
-
-@_jit(inline="always")
-def _apply(v, w, geometry, mismatch):
-    """Wheel limit of `DifferentialDrive.saturate`, then the plant's geometry."""
-    R, L, wmax, Rp, Lp = geometry[0], geometry[1], geometry[2], geometry[3], geometry[4]
-    sat = False
-    if wmax < math.inf:
-        peak = (abs(v) + L * abs(w)) / R
-        if peak > wmax:
-            sc = wmax / peak
-            v = v * sc
-            w = w * sc
-            sat = True
-    if mismatch:
-        wr_ = (v + L * w) / R
-        wl_ = (v - L * w) / R
-        vr_ = wr_ * Rp
-        vl_ = wl_ * Rp
-        v = (vr_ + vl_) / 2
-        w = (vr_ - vl_) / (2 * Lp)
-    return v, w, sat
-
-
 # fmt: off
+@_jit(inline="always", error_model="numpy")
+def _wrap_sel(a):
+    """`_wrap` without the modulo: ``(value, True)`` when ``a + pi`` is in ``[0, 2 pi)``, else
+    ``(anything, False)`` for a scalar fix-up with `_wrap` (a select, so loops vectorise)."""
+    t = a + math.pi
+    ok = (t >= 0.0) & (t < 2 * math.pi)
+    w = t - math.pi
+    return (math.pi if w == -math.pi else w), ok
+
+
+@_jit(inline="always", error_model="numpy")
+def _sinc_sel(a, sin_a):
+    """`_sinc_of` spelt with selects (both branches computed; the same value)."""
+    small = abs(a) < 1e-2
+    a2 = a * a
+    series = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))
+    q = sin_a / (1.0 if small else a)
+    return series if small else q
+
+
+@_jit(inline="always", error_model="numpy")
+def _rotate_sel(c, s, d):
+    """`_rotate`'s polynomial branch and ``|d| < 0.5`` (else a fix-up with `_rotate`)."""
+    d2 = d * d
+    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (
+        1.0 - d2 / 90.0 * (1.0 - d2 / 132.0 * (1.0 - d2 / 182.0))))))
+    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (
+        1.0 - d2 / 110.0 * (1.0 - d2 / 156.0 * (1.0 - d2 / 210.0)))))))
+    return c * cd - s * sd, s * cd + c * sd, abs(d) < 0.5
+
+
 @_jit(inline="always")
-def _stage(x, y, th, c, s, j, col, nx, ny, nt, cn, sn, has_noise, kind, params, low, high,
-           slack, bits, F6, ref, geometry, mismatch, counts, i):
-    """One RK4 stage of one robot: derivative, commands and the measured error.
-
-    ``c, s`` are ``cos th, sin th`` and ``cn, sn`` those of the heading noise ``nt``; the
-    sine and cosine of ``e_theta = theta_R - theta`` follow by the angle-difference formulas,
-    so a stage makes no libm call of its own.
-    """
-    xr, yr, tr = ref[0, j, col], ref[1, j, col], ref[2, j, col]
-    cr, sr = ref[5, j, col], ref[6, j, col]
-    if has_noise:
-        cm = c * cn - s * sn
-        sm = s * cn + c * sn
-        ex, ey, et = _error(x + nx, y + ny, th + nt, cm, sm, xr, yr, tr)
-        cos_et = cr * cm + sr * sm
-        sin_et = sr * cm - cr * sm
-    else:
-        ex, ey, et = _error(x, y, th, c, s, xr, yr, tr)
-        cos_et = cr * c + sr * s
-        sin_et = sr * c - cr * s
-    vc, wc = _control(kind, ex, ey, et, cos_et, sin_et, ref[3, j, col], ref[4, j, col],
-                      ref[7, j, col], ref[8, j, col], params, low, high, slack, bits, F6, counts,
-                      i)
-    v, w, sat = _apply(vc, wc, geometry, mismatch)
-    return v * c, v * s, w, vc, wc, v, w, sat, ex, ey, et
+def _flagged(FIX, m):
+    """Whether any of the first ``m`` fix-up flags is set (a vectorised sum, no early exit)."""
+    n = 0
+    for ii in range(m):
+        n += FIX[ii]
+    return n > 0
 
 
-@_jit()
+@_jit(error_model="numpy")
 def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has_noise,
            geometry, mismatch, dt, K, every, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat, counts):
-    """Robots ``i0 <= i < i1``, time outside and robots inside: the record is written in order."""
+    """Robots ``i0 <= i < i1``, stage by stage: the record is written in order.
+
+    Each RK4 stage runs over the whole block in loops over contiguous work arrays (loop
+    fission), written with selects so that LLVM vectorises them: A, the measured error and
+    the law's inputs; B, the feedback (for the standard 16-rule PDC the block
+    `_pdc_block_std`); C, the wheel limit and the derivative; then the RK4 sums and the next
+    stage's state.  The rare cases a select cannot cover (a heading error outside
+    ``[-pi, pi)`` before wrapping, a stage turning by 0.5 rad or more) are flagged and redone
+    by scalar fix-up loops with `_wrap` and `_rotate`, so every value equals that of a
+    robot-at-a-time loop with those functions.
+    """
     m = i1 - i0
     X = np.empty(m)
     Y = np.empty(m)
@@ -624,72 +610,310 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
         X[ii] = q0[i0 + ii, 0]
         Y[ii] = q0[i0 + ii, 1]
         TH[ii] = q0[i0 + ii, 2]
+    C1 = np.empty(m)  # cos / sin of the heading at the start of the step
+    S1 = np.empty(m)
+    XS = np.empty(m)  # the stage's state, its cos / sin
+    YS = np.empty(m)
+    TS = np.empty(m)
+    CS = np.empty(m)
+    SS = np.empty(m)
+    AX = np.empty(m)  # RK4 sums d1 + 2 d2 + 2 d3 + d4
+    AY = np.empty(m)
+    AT = np.empty(m)
+    W = np.empty((8, m))  # e_x, e_y, e_theta, cos e_theta, v_R, omega_R, two law terms
+    RAW = np.empty((2, m))  # theta_R - theta before wrapping, sin e_theta
+    REF = np.empty((_REF_ROWS, m))  # the reference at the stage time, per robot
+    FIX = np.zeros(m, dtype=np.int64)
+    U = np.empty((2, m))
+    CMD = np.empty((4, m))  # v, omega commanded; v, omega applied
+    SAT = np.zeros(m, dtype=np.bool_)
+    DX = np.empty(m)
+    DY = np.empty(m)
+    NZ = np.zeros((5, m))  # pose noise of the step, cos / sin of its heading part
+    CNT = np.zeros((5, m), dtype=np.int64)
+    G = np.empty((4, 2, m))
+    ACC = np.empty((6, m))
     per_robot = ref.shape[2] > 1
-    Rp, Lp = geometry[3], geometry[4]
+    std = bits.shape[0] == 0
+    R, L, wmax, Rp, Lp = geometry[0], geometry[1], geometry[2], geometry[3], geometry[4]
     h = dt
     hh = 0.5 * h
     h6 = h / 6
-    nx = ny = nt = 0.0
-    cn, sn = 1.0, 0.0
     for k in range(K):
         j = 2 * k
-        rec = k % every == 0
-        kr = k // every
         for ii in range(m):
-            i = i0 + ii
-            col = i if per_robot else 0
-            x, y, th = X[ii], Y[ii], TH[ii]
-            if has_noise:
-                nx, ny, nt = noise[k, i, 0], noise[k, i, 1], noise[k, i, 2]
-                cn, sn = math.cos(nt), math.sin(nt)
             # the two libm calls of the step; stages 2-4 rotate them by their small increment
+            th = TH[ii]
             c = math.cos(th)
             s = math.sin(th)
-            d1x, d1y, d1t, vc, wc, v, w, sat, ex, ey, et = _stage(
-                x, y, th, c, s, j, col, nx, ny, nt, cn, sn, has_noise, kind, params, low, high,
-                slack, bits, F6, ref, geometry, mismatch, counts, i)
-            if rec:
-                xr, yr, tr = ref[0, j, col], ref[1, j, col], ref[2, j, col]
-                o_q[kr, i, 0] = x
-                o_q[kr, i, 1] = y
-                o_q[kr, i, 2] = th
-                o_qR[kr, i, 0] = xr
-                o_qR[kr, i, 1] = yr
-                o_qR[kr, i, 2] = tr
-                if has_noise:  # the record holds the true error, not the measured one
-                    ex, ey, et = _error(x, y, th, c, s, xr, yr, tr)
-                o_e[kr, i, 0] = ex
-                o_e[kr, i, 1] = ey
-                o_e[kr, i, 2] = et
-                o_ucmd[kr, i, 0] = vc
-                o_ucmd[kr, i, 1] = wc
-                o_u[kr, i, 0] = v
-                o_u[kr, i, 1] = w
-                o_w[kr, i, 0] = (v + Lp * w) / Rp
-                o_w[kr, i, 1] = (v - Lp * w) / Rp
-                o_sat[kr, i] = sat
-            if k == K - 1:
-                continue
-            c2, s2 = _rotate(c, s, hh * d1t)
-            d2x, d2y, d2t, _, _, _, _, _, _, _, _ = _stage(
-                x + hh * d1x, y + hh * d1y, th + hh * d1t, c2, s2, j + 1, col, nx, ny, nt, cn,
-                sn, has_noise, kind, params, low, high, slack, bits, F6, ref, geometry, mismatch,
-                counts, i)
-            c3, s3 = _rotate(c, s, hh * d2t)
-            d3x, d3y, d3t, _, _, _, _, _, _, _, _ = _stage(
-                x + hh * d2x, y + hh * d2y, th + hh * d2t, c3, s3, j + 1, col, nx, ny, nt, cn,
-                sn, has_noise, kind, params, low, high, slack, bits, F6, ref, geometry, mismatch,
-                counts, i)
-            c4, s4 = _rotate(c, s, h * d3t)
-            d4x, d4y, d4t, _, _, _, _, _, _, _, _ = _stage(
-                x + h * d3x, y + h * d3y, th + h * d3t, c4, s4, j + 2, col, nx, ny, nt, cn, sn,
-                has_noise, kind, params, low, high, slack, bits, F6, ref, geometry, mismatch,
-                counts, i)
-            X[ii] = x + h6 * (d1x + 2 * d2x + 2 * d3x + d4x)
-            Y[ii] = y + h6 * (d1y + 2 * d2y + 2 * d3y + d4y)
-            TH[ii] = th + h6 * (d1t + 2 * d2t + 2 * d3t + d4t)
+            C1[ii] = c
+            S1[ii] = s
+            XS[ii] = X[ii]
+            YS[ii] = Y[ii]
+            TS[ii] = th
+            CS[ii] = c
+            SS[ii] = s
+        if has_noise:
+            for ii in range(m):
+                nt = noise[k, i0 + ii, 2]
+                NZ[0, ii] = noise[k, i0 + ii, 0]
+                NZ[1, ii] = noise[k, i0 + ii, 1]
+                NZ[2, ii] = nt
+                NZ[3, ii] = math.cos(nt)
+                NZ[4, ii] = math.sin(nt)
+        for st in range(1 if k == K - 1 else 4):
+            jj = j + (st + 1) // 2
+            # A: measured error, e_theta wrapped, sin / cos e_theta by angle differences.  The
+            # reference's values go through REF first (a broadcast for a shared reference), and
+            # no helper taking arrays is called per robot (each call would cost reference-count
+            # updates, more than the arithmetic).
+            if per_robot:
+                for q in range(9):
+                    for ii in range(m):
+                        REF[q, ii] = ref[q, jj, i0 + ii]
+            else:
+                for q in range(9):
+                    rq = ref[q, jj, 0]
+                    for ii in range(m):
+                        REF[q, ii] = rq
+            for ii in range(m):
+                x, y, th, c, s = XS[ii], YS[ii], TS[ii], CS[ii], SS[ii]
+                if has_noise:
+                    cn, sn = NZ[3, ii], NZ[4, ii]
+                    cm = c * cn - s * sn
+                    sm = s * cn + c * sn
+                    x = x + NZ[0, ii]
+                    y = y + NZ[1, ii]
+                    th = th + NZ[2, ii]
+                    c = cm
+                    s = sm
+                cr, sr = REF[5, ii], REF[6, ii]
+                dx = REF[0, ii] - x
+                dy = REF[1, ii] - y
+                a = REF[2, ii] - th
+                et, ok = _wrap_sel(a)
+                sin_et = sr * c - cr * s
+                W[0, ii] = c * dx + s * dy
+                W[1, ii] = -s * dx + c * dy
+                W[2, ii] = et
+                W[3, ii] = cr * c + sr * s
+                W[4, ii] = REF[3, ii]
+                W[5, ii] = REF[4, ii]
+                W[6, ii] = REF[7, ii]  # classical: k_1; PDC: the grade of omega_R
+                # classical: k_2 sign(v_R); PDC: sinc(e_theta)
+                W[7, ii] = REF[8, ii] if kind == 0 else _sinc_sel(et, sin_et)
+                RAW[0, ii] = a
+                RAW[1, ii] = sin_et
+                FIX[ii] = 0 if ok else 1
+            if _flagged(FIX, m):
+                for ii in range(m):
+                    if FIX[ii]:
+                        et = _wrap(RAW[0, ii])
+                        W[2, ii] = et
+                        if kind != 0:
+                            W[7, ii] = _sinc_of(et, RAW[1, ii])
+            # B: feedback u_B
+            if kind == 0:
+                for ii in range(m):
+                    U[0, ii] = W[6, ii] * W[0, ii]
+                    U[1, ii] = W[7, ii] * W[1, ii] + W[6, ii] * W[2, ii]
+            elif std:
+                _pdc_block_std(m, W, low, high, slack, F6, G, ACC, U, CNT)
+            else:
+                for ii in range(m):
+                    U[0, ii], U[1, ii] = _pdc_gain_g0(
+                        W[6, ii], W[7, ii], W[0, ii], W[1, ii], W[2, ii], W[4, ii], W[5, ii],
+                        low, high, slack, bits, F6, counts, i0 + ii, True)
+            # C: command, the wheel limit of DifferentialDrive.saturate, the plant's geometry
+            for ii in range(m):
+                vc = W[4, ii] * W[3, ii] + U[0, ii]
+                wc = W[5, ii] + U[1, ii]
+                peak = (abs(vc) + L * abs(wc)) / R
+                sat = peak > wmax  # never for wmax = inf
+                sc = wmax / (peak if sat else 1.0)
+                v = vc * sc if sat else vc
+                w = wc * sc if sat else wc
+                if mismatch:
+                    wr_ = (v + L * w) / R
+                    wl_ = (v - L * w) / R
+                    vr_ = wr_ * Rp
+                    vl_ = wl_ * Rp
+                    v = (vr_ + vl_) / 2
+                    w = (vr_ - vl_) / (2 * Lp)
+                CMD[0, ii] = vc
+                CMD[1, ii] = wc
+                CMD[2, ii] = v
+                CMD[3, ii] = w
+                SAT[ii] = sat
+                DX[ii] = v * CS[ii]
+                DY[ii] = v * SS[ii]
+            if st == 0:
+                for ii in range(m):
+                    AX[ii] = DX[ii]
+                    AY[ii] = DY[ii]
+                    AT[ii] = CMD[3, ii]
+                if k % every == 0:
+                    _record(k // every, i0, m, j, per_robot, has_noise, X, Y, TH, C1, S1, W,
+                            CMD, SAT, ref, Rp, Lp, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat)
+            elif st == 3:
+                for ii in range(m):
+                    AX[ii] += DX[ii]
+                    AY[ii] += DY[ii]
+                    AT[ii] += CMD[3, ii]
+            else:
+                for ii in range(m):
+                    AX[ii] += 2 * DX[ii]
+                    AY[ii] += 2 * DY[ii]
+                    AT[ii] += 2 * CMD[3, ii]
+            if st < 3:
+                f = hh if st < 2 else h
+                for ii in range(m):
+                    d = f * CMD[3, ii]
+                    XS[ii] = X[ii] + f * DX[ii]
+                    YS[ii] = Y[ii] + f * DY[ii]
+                    TS[ii] = TH[ii] + d
+                    c, s, ok = _rotate_sel(C1[ii], S1[ii], d)
+                    CS[ii] = c
+                    SS[ii] = s
+                    FIX[ii] = 0 if ok else 1
+                if _flagged(FIX, m):
+                    for ii in range(m):
+                        if FIX[ii]:
+                            CS[ii], SS[ii] = _rotate(C1[ii], S1[ii], f * CMD[3, ii])
+        if k < K - 1:
+            for ii in range(m):
+                X[ii] = X[ii] + h6 * AX[ii]
+                Y[ii] = Y[ii] + h6 * AY[ii]
+                TH[ii] = TH[ii] + h6 * AT[ii]
+    if kind != 0 and std:
+        for ii in range(m):
+            for q in range(5):
+                counts[i0 + ii, q] += CNT[q, ii]
 
 
+@_jit(inline="always")
+def _record(kr, i0, m, j, per_robot, has_noise, X, Y, TH, C1, S1, W, CMD, SAT, ref, Rp, Lp,
+            o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat):
+    """Row ``kr`` of the record for the block's robots (the step's first stage)."""
+    for ii in range(m):
+        i = i0 + ii
+        col = i if per_robot else 0
+        x, y, th = X[ii], Y[ii], TH[ii]
+        xr, yr, tr = ref[0, j, col], ref[1, j, col], ref[2, j, col]
+        o_q[kr, i, 0] = x
+        o_q[kr, i, 1] = y
+        o_q[kr, i, 2] = th
+        o_qR[kr, i, 0] = xr
+        o_qR[kr, i, 1] = yr
+        o_qR[kr, i, 2] = tr
+        if has_noise:  # the record holds the true error, not the measured one
+            ex, ey, et = _error(x, y, th, C1[ii], S1[ii], xr, yr, tr)
+        else:
+            ex, ey, et = W[0, ii], W[1, ii], W[2, ii]
+        o_e[kr, i, 0] = ex
+        o_e[kr, i, 1] = ey
+        o_e[kr, i, 2] = et
+        v, w = CMD[2, ii], CMD[3, ii]
+        o_ucmd[kr, i, 0] = CMD[0, ii]
+        o_ucmd[kr, i, 1] = CMD[1, ii]
+        o_u[kr, i, 0] = v
+        o_u[kr, i, 1] = w
+        o_w[kr, i, 0] = (v + Lp * w) / Rp
+        o_w[kr, i, 1] = (v - Lp * w) / Rp
+        o_sat[kr, i] = SAT[ii]
+
+
+@_jit(inline="always", error_model="numpy")
+def _pdc_leaves(nb, G, q0, q1, F6, ACC):
+    """``ACC[c] += h_r F6[r, c]`` for the four rules ``r = 8 q0 + 4 q1 + (0..3)``, in rule order.
+
+    One pass over the block updates all six entries, so each grade is loaded once per pass.
+    """
+    r = 8 * q0 + 4 * q1
+    a0, a1, a2, a3, a4, a5 = F6[r, 0], F6[r, 1], F6[r, 2], F6[r, 3], F6[r, 4], F6[r, 5]
+    b0, b1, b2, b3, b4, b5 = (F6[r + 1, 0], F6[r + 1, 1], F6[r + 1, 2], F6[r + 1, 3],
+                              F6[r + 1, 4], F6[r + 1, 5])
+    c0, c1, c2, c3, c4, c5 = (F6[r + 2, 0], F6[r + 2, 1], F6[r + 2, 2], F6[r + 2, 3],
+                              F6[r + 2, 4], F6[r + 2, 5])
+    d0, d1, d2, d3, d4, d5 = (F6[r + 3, 0], F6[r + 3, 1], F6[r + 3, 2], F6[r + 3, 3],
+                              F6[r + 3, 4], F6[r + 3, 5])
+    for ii in range(nb):
+        p1 = G[0, q0, ii] * G[1, q1, ii]
+        p20 = p1 * G[2, 0, ii]
+        p21 = p1 * G[2, 1, ii]
+        g30, g31 = G[3, 0, ii], G[3, 1, ii]
+        ha, hb, hc, hd = p20 * g30, p20 * g31, p21 * g30, p21 * g31
+        ACC[0, ii] = (((ACC[0, ii] + ha * a0) + hb * b0) + hc * c0) + hd * d0
+        ACC[1, ii] = (((ACC[1, ii] + ha * a1) + hb * b1) + hc * c1) + hd * d1
+        ACC[2, ii] = (((ACC[2, ii] + ha * a2) + hb * b2) + hc * c2) + hd * d2
+        ACC[3, ii] = (((ACC[3, ii] + ha * a3) + hb * b3) + hc * c3) + hd * d3
+        ACC[4, ii] = (((ACC[4, ii] + ha * a4) + hb * b4) + hc * c4) + hd * d4
+        ACC[5, ii] = (((ACC[5, ii] + ha * a5) + hb * b5) + hc * c5) + hd * d5
+
+
+@_jit(inline="always", error_model="numpy")
+def _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT):
+    """`_pdc_gain_g0` (standard rule order, excursions counted) over a block of `_block`.
+
+    One loop per quantity over contiguous arrays, clamps spelt as selects, so that each loop
+    vectorises; per robot the arithmetic is `_pdc_gain_g0`'s, in its order (a NaN premise
+    gives grade 0 here instead of NaN; its command is NaN either way).
+    """
+    lo1, lo2, lo3 = low[1], low[2], low[3]
+    d1, d2, d3 = high[1] - lo1, high[2] - lo2, high[3] - lo3
+    a0, a1, a2, a3 = low[0] - slack[0], lo1 - slack[1], lo2 - slack[2], lo3 - slack[3]
+    b0, b1, b2, b3 = high[0] + slack[0], high[1] + slack[1], high[2] + slack[2], high[3] + slack[3]
+    for ii in range(nb):
+        z0 = W[5, ii]
+        z1 = W[4, ii] * W[7, ii]
+        z2 = W[1, ii]
+        z3 = W[0, ii]
+        o0 = 0 if (z0 >= a0) & (z0 <= b0) else 1
+        o1 = 0 if (z1 >= a1) & (z1 <= b1) else 1
+        o2 = 0 if (z2 >= a2) & (z2 <= b2) else 1
+        o3 = 0 if (z3 >= a3) & (z3 <= b3) else 1
+        CNT[0, ii] += o0
+        CNT[1, ii] += o1
+        CNT[2, ii] += o2
+        CNT[3, ii] += o3
+        CNT[4, ii] += o0 | o1 | o2 | o3
+    for ii in range(nb):
+        z1 = W[4, ii] * W[7, ii]
+        z2 = W[1, ii]
+        z3 = W[0, ii]
+        g0 = W[6, ii]
+        g1 = (z1 - lo1) / d1
+        g1 = g1 if g1 > 0.0 else 0.0
+        g1 = g1 if g1 < 1.0 else 1.0
+        g2 = (z2 - lo2) / d2
+        g2 = g2 if g2 > 0.0 else 0.0
+        g2 = g2 if g2 < 1.0 else 1.0
+        g3 = (z3 - lo3) / d3
+        g3 = g3 if g3 > 0.0 else 0.0
+        g3 = g3 if g3 < 1.0 else 1.0
+        G[0, 0, ii] = 1.0 - g0
+        G[0, 1, ii] = g0
+        G[1, 0, ii] = 1.0 - g1
+        G[1, 1, ii] = g1
+        G[2, 0, ii] = 1.0 - g2
+        G[2, 1, ii] = g2
+        G[3, 0, ii] = 1.0 - g3
+        G[3, 1, ii] = g3
+    # The Kronecker tree: one pass over the block per (q0, q1), the four rules below it
+    # straight-line code, accumulated in the order of the rule index as `_pdc_gain_g0` does.
+    for c in range(6):
+        for ii in range(nb):
+            ACC[c, ii] = 0.0
+    for q0 in range(2):
+        for q1 in range(2):
+            _pdc_leaves(nb, G, q0, q1, F6, ACC)
+    for ii in range(nb):
+        ex, ey, et = W[0, ii], W[1, ii], W[2, ii]
+        U[0, ii] = -(ACC[0, ii] * ex + ACC[1, ii] * ey + ACC[2, ii] * et)
+        U[1, ii] = -(ACC[3, ii] * ex + ACC[4, ii] * ey + ACC[5, ii] * et)
+
+
+# fmt: off
 @_jit()
 def _loop_serial(kind, params, low, high, slack, bits, F6, ref, q0, noise, has_noise, geometry,
                  mismatch, dt, K, every, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat, counts):
@@ -716,18 +940,55 @@ def _loop_parallel(kind, params, low, high, slack, bits, F6, ref, q0, noise, has
 # fmt: on
 
 
-@_jit(inline="always")
-def _pdc_row(i, e, v_R, omega_R, low, high, bits, F6, out, counts):
-    out[i, 0], out[i, 1] = _pdc_gain(
-        e[i, 0], e[i, 1], e[i, 2], v_R[i], omega_R[i], low, high, low, bits, F6, counts, 0, False
-    )
+# fmt: off
+@_jit(error_model="numpy")
+def _pdc_range(i0, i1, e, v_R, omega_R, low, high, slack, bits, F6, out, counts, b):
+    """Rows ``i0 <= i < i1`` of the batched type-1 PDC, excursions added to ``counts[b]``.
+
+    The standard rule order goes in blocks of `_BLOCK` rows through `_pdc_block_std` (the
+    closed loop's vectorised law); another order row by row through `_pdc_gain`.
+    """
+    if bits.shape[0] != 0:
+        for i in range(i0, i1):
+            out[i, 0], out[i, 1] = _pdc_gain(
+                e[i, 0], e[i, 1], e[i, 2], v_R[i], omega_R[i], low, high, slack, bits, F6,
+                counts, b, True)
+        return
+    W = np.empty((8, _BLOCK))
+    U = np.empty((2, _BLOCK))
+    G = np.empty((4, 2, _BLOCK))
+    ACC = np.empty((6, _BLOCK))
+    CNT = np.zeros((5, _BLOCK), dtype=np.int64)
+    lo0, d0 = low[0], high[0] - low[0]
+    for s0 in range(i0, i1, _BLOCK):
+        nb = min(i1, s0 + _BLOCK) - s0
+        for ii in range(nb):
+            i = s0 + ii
+            et = e[i, 2]
+            g0 = (omega_R[i] - lo0) / d0
+            g0 = g0 if g0 > 0.0 else 0.0
+            W[0, ii] = e[i, 0]
+            W[1, ii] = e[i, 1]
+            W[2, ii] = et
+            W[4, ii] = v_R[i]
+            W[5, ii] = omega_R[i]
+            W[6, ii] = g0 if g0 < 1.0 else 1.0
+            W[7, ii] = _sinc(et)
+        _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT)
+        for ii in range(nb):
+            out[s0 + ii, 0] = U[0, ii]
+            out[s0 + ii, 1] = U[1, ii]
+    for q in range(5):
+        t = 0
+        for ii in range(_BLOCK):
+            t += CNT[q, ii]
+        counts[b, q] += t
 
 
 @_jit()
 def _pdc_batch_serial(e, v_R, omega_R, low, high, bits, F6, out):
     counts = np.zeros((1, 5), dtype=np.int64)
-    for i in range(e.shape[0]):
-        _pdc_row(i, e, v_R, omega_R, low, high, bits, F6, out, counts)
+    _pdc_range(0, e.shape[0], e, v_R, omega_R, low, high, np.zeros(4), bits, F6, out, counts, 0)
 
 
 def _pdc_batch_parallel(e, v_R, omega_R, low, high, bits, F6, out):
@@ -738,30 +999,26 @@ def _pdc_batch_parallel(e, v_R, omega_R, low, high, bits, F6, out):
 
 @_jit(parallel=True)
 def _pdc_batch_threads(e, v_R, omega_R, low, high, bits, F6, out):
-    counts = np.zeros((1, 5), dtype=np.int64)
-    for i in _prange(e.shape[0]):
-        _pdc_row(np.int64(i), e, v_R, omega_R, low, high, bits, F6, out, counts)
+    n = e.shape[0]
+    n_chunks = (n + _PDC_CHUNK - 1) // _PDC_CHUNK
+    counts = np.zeros((n_chunks, 5), dtype=np.int64)
+    slack = np.zeros(4)
+    for b in _prange(n_chunks):
+        i0 = np.int64(b) * _PDC_CHUNK
+        _pdc_range(i0, min(n, i0 + _PDC_CHUNK), e, v_R, omega_R, low, high, slack, bits, F6,
+                   out, counts, b)
 
 
 @_jit()
 def _pdc_batch_counted(e, v_R, omega_R, low, high, slack, bits, F6, out, counts):
     """`_pdc_batch_serial` that also counts premise excursions in ``counts (1, 5)``."""
-    for i in range(e.shape[0]):
-        out[i, 0], out[i, 1] = _pdc_gain(
-            e[i, 0],
-            e[i, 1],
-            e[i, 2],
-            v_R[i],
-            omega_R[i],
-            low,
-            high,
-            slack,
-            bits,
-            F6,
-            counts,
-            0,
-            True,
-        )
+    _pdc_range(0, e.shape[0], e, v_R, omega_R, low, high, slack, bits, F6, out, counts, 0)
+
+
+_PDC_CHUNK = 2048  # rows per parallel task of the batched type-1 PDC
+
+
+# fmt: on
 
 
 @_jit()
