@@ -226,3 +226,17 @@ def test_pickled_problem_solves_the_same():
     d0 = fast.solve(model.A, model.B)
     copy = pickle.loads(pickle.dumps(fast))
     np.testing.assert_array_equal(copy.solve(model.A, model.B).F, d0.F)
+
+
+def test_an_early_answer_that_fails_the_certificate_is_solved_to_the_end(monkeypatch):
+    """With the early stop made absurdly loose Clarabel stops at once; the certificate refuses
+    that iterate and the problem is solved again to Clarabel's tolerances."""
+    import fuzzypdc.synthesis as synthesis
+
+    monkeypatch.setattr(synthesis, "_EARLY_RES_PRIMAL", 1e3)
+    monkeypatch.setattr(synthesis, "_EARLY_KTRATIO", 1e12)
+    model = robot_model()
+    design = FastSynthesis(16, 3, 2, decay_rate=0.3).solve(model.A, model.B)
+    assert design.certified
+    assert [a[1] for a in design.attempts] == ["PrimalFeasible (stopped early)", "Solved"]
+    assert certify((design.F, design.P), model, decay_rate=0.3).passed

@@ -1290,6 +1290,8 @@ class FastSynthesis:
                 except Exception as exc:  # noqa: BLE001
                     self._solver = None
                     sol, status, err = None, SOLVER_ERROR, str(exc)
+            full = self._design(A, B, alpha, sol, status, err, t0)
+            return replace(full, attempts=design.attempts + full.attempts)
         return self._design(A, B, alpha, sol, status, err, t0)
 
     def _design(self, A, B, alpha, sol, status, err, t0, *, early=False) -> Design:
