@@ -265,6 +265,13 @@ def bench_simulation(tab, cfg, reference, pdc):
     if not kernels.AVAILABLE:
         tab.note("numba not installed: the fused kernel is not measured (numpy path only)")
     e0 = np.array([-0.1, -0.1, np.deg2rad(-6)])
+    # The closed loop runs the study's certified type-1 design: the fixed gains of the
+    # evaluation groups do not stabilise the robot, which then spins (|omega| up to 1e3 rad/s,
+    # a third of the stages wrapping e_theta in the kernel's scalar fix-up): a worst case, not
+    # a use.
+    from fuzzypdc.robot_design import design_type1
+
+    pdc = design_type1(reference, e0=e0).controller()
     dt = 1e-3
     n_steps = int(round(reference.duration / dt))
     steps = n_steps + 1

@@ -288,3 +288,31 @@ def test_large_stage_turns_use_libm(monkeypatch, make):
     fast, slow = _both(monkeypatch, ref, make(), E0, dt=0.05)
     _assert_same(fast, slow)
     assert np.abs(0.05 * fast.u[:-1, :, 1]).max() >= 0.5  # a stage turned that far
+
+
+def test_threads_only_while_another_core_is_idle(monkeypatch, tmp_path):
+    """`threads_pay` reads the runnable-task count of /proc/loadavg (itself included)."""
+    cores = 4
+    reader = K._runnable_elsewhere
+    monkeypatch.setattr(K.os, "cpu_count", lambda: cores)
+    monkeypatch.setattr(K.numba, "get_num_threads", lambda: 2)
+
+    def with_runnable(k):
+        f = tmp_path / f"loadavg{k}"
+        f.write_text(f"0.50 0.40 0.30 {k}/312 4242\n")
+        monkeypatch.setattr(K, "_runnable_elsewhere", lambda: reader(str(f)))
+
+    with_runnable(1)  # only this thread runs
+    assert K.threads_pay(10_000, 512)
+    assert not K.threads_pay(100, 512)  # too few rows
+    with_runnable(cores)  # every other core busy
+    assert not K.threads_pay(10_000, 512)
+    with_runnable(cores - 1)  # one core idle
+    assert K.threads_pay(10_000, 512)
+
+
+def test_runnable_count_unreadable_falls_back(tmp_path):
+    assert K._runnable_elsewhere(str(tmp_path / "missing")) is None
+    bad = tmp_path / "bad"
+    bad.write_text("garbage\n")
+    assert K._runnable_elsewhere(str(bad)) is None

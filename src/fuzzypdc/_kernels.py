@@ -321,18 +321,34 @@ def warm_up() -> None:
 def threads_pay(n: int, n_min: int) -> bool:
     """Whether to spread ``n`` independent rows over numba's threads.
 
-    Only from ``n_min`` rows, and only while the 1-minute load average (which counts this
-    process when it is busy) is below the number of cores: on a machine busier than that the
-    threads of a static split wait for the one that was descheduled, and two threads measured
-    slower than one (benchmarks/README.md).
+    Only from ``n_min`` rows, and only while another core is idle: the kernels split the rows
+    statically, so when another process holds a core the thread it deschedules holds up the
+    rest, and two threads measured 1.5-4x slower than one (benchmarks/README.md).  "Idle" is
+    read from the kernel's count of runnable tasks at this moment (`/proc/loadavg`, which
+    counts the reading thread itself); where that is not available, from the 1-minute load
+    average (which lags a minute behind).
     """
     if not AVAILABLE or n < n_min or numba.get_num_threads() < 2:
         return False
+    cores = os.cpu_count() or 1
+    others = _runnable_elsewhere()
+    if others is not None:
+        return others < cores - 1
     try:
         load = os.getloadavg()[0]
     except OSError:  # pragma: no cover - no load average on this platform
         return True
-    return load < (os.cpu_count() or 1)
+    return load < cores
+
+
+def _runnable_elsewhere(path: str = "/proc/loadavg") -> int | None:
+    """Runnable tasks on the machine besides the calling thread, or None if unknown."""
+    try:
+        with open(path, encoding="ascii") as f:
+            running = int(f.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    return max(0, running - 1)
 
 
 class _threads:
@@ -633,6 +649,7 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
     CNT = np.zeros((5, m), dtype=np.int64)
     G = np.empty((4, 2, m))
     ACC = np.empty((6, m))
+    FB = np.empty((8, 6))
     per_robot = ref.shape[2] > 1
     std = bits.shape[0] == 0
     R, L, wmax, Rp, Lp = geometry[0], geometry[1], geometry[2], geometry[3], geometry[4]
@@ -718,7 +735,9 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
                     U[0, ii] = W[6, ii] * W[0, ii]
                     U[1, ii] = W[7, ii] * W[1, ii] + W[6, ii] * W[2, ii]
             elif std:
-                _pdc_block_std(m, W, low, high, slack, F6, G, ACC, U, CNT)
+                if not per_robot:
+                    _blend_z0(REF[7, 0], F6, FB)
+                _pdc_block_std(m, W, low, high, slack, F6, G, ACC, U, CNT, FB, not per_robot)
             else:
                 for ii in range(m):
                     U[0, ii], U[1, ii] = _pdc_gain_g0(
@@ -851,13 +870,25 @@ def _pdc_leaves(nb, G, q0, q1, F6, ACC):
         ACC[5, ii] = (((ACC[5, ii] + ha * a5) + hb * b5) + hc * c5) + hd * d5
 
 
+@_jit(inline="always")
+def _blend_z0(g0, F6, FB):
+    """``FB[r] = (1 - g0) F6[r] + g0 F6[r + 8]``: the rule gains blended over ``z_0``."""
+    for r in range(8):
+        for c in range(6):
+            FB[r, c] = (1.0 - g0) * F6[r, c] + g0 * F6[r + 8, c]
+
+
 @_jit(inline="always", error_model="numpy")
-def _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT):
+def _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT, FB, pre):
     """`_pdc_gain_g0` (standard rule order, excursions counted) over a block of `_block`.
 
     One loop per quantity over contiguous arrays, clamps spelt as selects, so that each loop
     vectorises; per robot the arithmetic is `_pdc_gain_g0`'s, in its order (a NaN premise
     gives grade 0 here instead of NaN; its command is NaN either way).
+
+    With ``pre`` every robot has the same grade of ``z_0 = omega_R`` (one shared reference),
+    and ``FB (8, 6)`` holds the eight rule gains already blended over it (`_blend_z0`): the
+    tree then has half the leaves.  The sum is the same to rounding, in another order.
     """
     lo1, lo2, lo3 = low[1], low[2], low[3]
     d1, d2, d3 = high[1] - lo1, high[2] - lo2, high[3] - lo3
@@ -891,7 +922,7 @@ def _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT):
         g3 = (z3 - lo3) / d3
         g3 = g3 if g3 > 0.0 else 0.0
         g3 = g3 if g3 < 1.0 else 1.0
-        G[0, 0, ii] = 1.0 - g0
+        G[0, 0, ii] = 1.0 if pre else 1.0 - g0  # pre: the z_0 factor is inside FB
         G[0, 1, ii] = g0
         G[1, 0, ii] = 1.0 - g1
         G[1, 1, ii] = g1
@@ -904,9 +935,13 @@ def _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT):
     for c in range(6):
         for ii in range(nb):
             ACC[c, ii] = 0.0
-    for q0 in range(2):
-        for q1 in range(2):
-            _pdc_leaves(nb, G, q0, q1, F6, ACC)
+    if pre:
+        for q1 in range(2):  # p1 = 1.0 * grade of z_1: exact
+            _pdc_leaves(nb, G, 0, q1, FB, ACC)
+    else:
+        for q0 in range(2):
+            for q1 in range(2):
+                _pdc_leaves(nb, G, q0, q1, F6, ACC)
     for ii in range(nb):
         ex, ey, et = W[0, ii], W[1, ii], W[2, ii]
         U[0, ii] = -(ACC[0, ii] * ex + ACC[1, ii] * ey + ACC[2, ii] * et)
@@ -974,7 +1009,7 @@ def _pdc_range(i0, i1, e, v_R, omega_R, low, high, slack, bits, F6, out, counts,
             W[5, ii] = omega_R[i]
             W[6, ii] = g0 if g0 < 1.0 else 1.0
             W[7, ii] = _sinc(et)
-        _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT)
+        _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT, F6, False)
         for ii in range(nb):
             out[s0 + ii, 0] = U[0, ii]
             out[s0 + ii, 1] = U[1, ii]
