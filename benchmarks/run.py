@@ -260,7 +260,7 @@ def cold_compile_seconds():
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def bench_simulation(tab, cfg, reference, pdc):
+def bench_simulation(tab, cfg, reference):
     group = "simulation"
     if not kernels.AVAILABLE:
         tab.note("numba not installed: the fused kernel is not measured (numpy path only)")
@@ -1082,7 +1082,7 @@ def main(argv=None):
         "synthesis": lambda t, c: bench_synthesis(t, c, reference, model),
         "type1": lambda t, c: bench_type1(t, c, pdc),
         "type2": lambda t, c: bench_type2(t, c, model, np.asarray(pdc.F)),
-        "simulation": lambda t, c: bench_simulation(t, c, reference, pdc),
+        "simulation": lambda t, c: bench_simulation(t, c, reference),
         "sweep": lambda t, c: bench_sweep(t, c, reference),
     }
     for g in GROUPS:

@@ -146,11 +146,11 @@ def test_conic_matrix_is_the_lmis(conditions):
     X = rng.normal(size=(n, n))
     X = X + X.T
     M = rng.normal(size=(r, m, n))
-    x = np.concatenate([X[np.triu_indices(n)[1], np.triu_indices(n)[0]], M.ravel()])
-    # the variable order of FastSynthesis: svec positions (p <= q, by columns), then M row-major
-    x[:6] = [X[p, q] for q in range(n) for p in range(q + 1)]
+    # the variable order of FastSynthesis: X's upper triangle by columns, then M row-major
+    x = np.concatenate([[X[p, q] for q in range(n) for p in range(q + 1)], M.ravel()])
     s = -(Acon @ x)  # the cone slack of A x + s = b, without b
-    blocks = [_unsvec(s[k * 6 : (k + 1) * 6], n) for k in range(len(s) // 6)]
+    nt = n * (n + 1) // 2
+    blocks = [_unsvec(s[k * nt : (k + 1) * nt], n) for k in range(len(s) // nt)]
 
     def He(i, j):
         G = model.A[i] @ X - model.B[i] @ M[j]

@@ -428,19 +428,20 @@ def _sinc(a):
     return 1.0 if x == 0.0 else math.sin(x) / x
 
 
-@_jit(inline="always")
+@_jit(inline="always", error_model="numpy")
 def _sinc_of(a, sin_a):
     """``sin(a) / a`` from ``sin a`` computed elsewhere (no libm call).
 
     ``sin_a`` comes from the angle-difference formula, exact to a few ulp in absolute terms; for
     ``|a| < 1e-2`` that would be a large relative error, so the series is used there instead
     (terms to ``a^8``: the first dropped one is below 1e-22).  Both agree with `_sinc` to about
-    1e-14 relative.
+    1e-14 relative.  Spelt with selects (both branches computed) so that loops vectorise.
     """
-    if abs(a) < 1e-2:
-        a2 = a * a
-        return 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))
-    return sin_a / a
+    small = abs(a) < 1e-2
+    a2 = a * a
+    series = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))
+    q = sin_a / (1.0 if small else a)
+    return series if small else q
 
 
 @_jit(inline="always")
@@ -448,45 +449,14 @@ def _rotate(c, s, d):
     """``(cos(t + d), sin(t + d))`` from ``c = cos t``, ``s = sin t``: one libm call saved each.
 
     For ``|d| < 0.5`` (an RK4 stage turns the heading by ``h omega``, far less) ``cos d`` and
-    ``sin d`` are their Taylor polynomials (to ``d^14`` and ``d^15``; the first dropped terms
-    are below 1e-18), otherwise libm's.  The result agrees with libm's ``cos(t + d)`` to a few
-    ulp.
+    ``sin d`` are their Taylor polynomials (`_rotate_sel`), otherwise libm's.  The result agrees
+    with libm's ``cos(t + d)`` to a few ulp.
     """
-    if abs(d) < 0.5:
-        d2 = d * d
-        cd = 1.0 - d2 / 2.0 * (
-            1.0
-            - d2
-            / 12.0
-            * (
-                1.0
-                - d2
-                / 30.0
-                * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0 * (1.0 - d2 / 182.0))))
-            )
-        )
-        sd = d * (
-            1.0
-            - d2
-            / 6.0
-            * (
-                1.0
-                - d2
-                / 20.0
-                * (
-                    1.0
-                    - d2
-                    / 42.0
-                    * (
-                        1.0
-                        - d2 / 72.0 * (1.0 - d2 / 110.0 * (1.0 - d2 / 156.0 * (1.0 - d2 / 210.0)))
-                    )
-                )
-            )
-        )
-    else:
-        cd = math.cos(d)
-        sd = math.sin(d)
+    cr, sr, ok = _rotate_sel(c, s, d)
+    if ok:
+        return cr, sr
+    cd = math.cos(d)
+    sd = math.sin(d)
     return c * cd - s * sd, s * cd + c * sd
 
 
@@ -575,18 +545,10 @@ def _wrap_sel(a):
 
 
 @_jit(inline="always", error_model="numpy")
-def _sinc_sel(a, sin_a):
-    """`_sinc_of` spelt with selects (both branches computed; the same value)."""
-    small = abs(a) < 1e-2
-    a2 = a * a
-    series = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))
-    q = sin_a / (1.0 if small else a)
-    return series if small else q
-
-
-@_jit(inline="always", error_model="numpy")
 def _rotate_sel(c, s, d):
-    """`_rotate`'s polynomial branch and ``|d| < 0.5`` (else a fix-up with `_rotate`)."""
+    """`_rotate` by the Taylor polynomials of ``cos d``, ``sin d`` (to ``d^14``, ``d^15``; the
+    first dropped terms are below 1e-18 for ``|d| < 0.5``) and whether ``|d| < 0.5``: a select,
+    so loops vectorise (else a fix-up with `_rotate`)."""
     d2 = d * d
     cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (
         1.0 - d2 / 90.0 * (1.0 - d2 / 132.0 * (1.0 - d2 / 182.0))))))
@@ -718,7 +680,7 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
                 W[5, ii] = REF[4, ii]
                 W[6, ii] = REF[7, ii]  # classical: k_1; PDC: the grade of omega_R
                 # classical: k_2 sign(v_R); PDC: sinc(e_theta)
-                W[7, ii] = REF[8, ii] if kind == 0 else _sinc_sel(et, sin_et)
+                W[7, ii] = REF[8, ii] if kind == 0 else _sinc_of(et, sin_et)
                 RAW[0, ii] = a
                 RAW[1, ii] = sin_et
                 FIX[ii] = 0 if ok else 1

@@ -962,13 +962,13 @@ class FastSynthesis:
     settings : dict, optional, keyword-only
         Clarabel settings overriding the defaults (e.g. ``{"tol_gap_rel": 1e-9}``).
     stop_when_feasible : bool, keyword-only
-        Stop Clarabel once its iterate is primal feasible (scaled residual <= 1e-6) with the
-        homogeneous embedding's ``kappa / tau <= 1e-3`` (no infeasibility certificate
-        forming), instead of also closing the duality gap, which this zero-objective problem
-        does not need: two interior-point iterations fewer on the robot model, the same gains
-        to the certificate's margin.  The answer is certified either way; if the early answer
-        fails the certificate, the problem is solved again to Clarabel's own tolerances.
-        Default True.
+        Stop Clarabel once its iterate is primal feasible (scaled residual <= 1e-5) with the
+        homogeneous embedding's ``kappa / tau <= 0.1`` (no infeasibility certificate forming;
+        `_EARLY_RES_PRIMAL`, `_EARLY_KTRATIO`), instead of also closing the duality gap,
+        which this zero-objective problem does not need: one to three interior-point
+        iterations fewer on the robot model, the same gains to the certificate's margin.
+        The answer is certified either way; if the early answer fails the certificate, the
+        problem is solved again to Clarabel's own tolerances.  Default True.
 
     Notes
     -----
@@ -1168,10 +1168,14 @@ class FastSynthesis:
         p, q = self._tri
         return S[..., p, q] * self._w
 
+    def _values(self, A: np.ndarray, B: np.ndarray, alpha: float) -> np.ndarray:
+        """Nonzeros of the constraint matrix, in the CSC order of the current pattern."""
+        self._ensure_pattern(A, B)
+        return self._Lsel @ self._theta(A, B, alpha)
+
     def _matrix(self, A: np.ndarray, B: np.ndarray, alpha: float):
         """Constraint matrix of ``A x + s = b`` for this model and decay rate (CSC)."""
-        self._ensure_pattern(A, B)
-        values = self._Lsel @ self._theta(A, B, alpha)
+        values = self._values(A, B, alpha)
         return _csc(values, self._rows, self._indptr, self._csc_shape)
 
     def _ensure_pattern(self, A: np.ndarray, B: np.ndarray) -> None:
@@ -1245,14 +1249,13 @@ class FastSynthesis:
     def _clarabel(self, A: np.ndarray, B: np.ndarray, alpha: float, *, early: bool = False):
         """Clarabel's solution for this model and decay rate (the caller holds the lock).
 
-        The first solve of a pattern builds the solver (equilibration, KKT symbolic
-        factorisation); later ones only replace the constraint values.  Equilibration is off
-        (see `_FAST_CLARABEL`), so an updated solver computes exactly what a new one would.
+        The first solve of a pattern builds the solver (KKT symbolic factorisation); later
+        ones only replace the constraint values.  Equilibration is off (see `_FAST_CLARABEL`),
+        so an updated solver computes exactly what a new one would.
         """
         import clarabel
 
-        self._ensure_pattern(A, B)
-        values = self._Lsel @ self._theta(A, B, alpha)
+        values = self._values(A, B, alpha)
         if self._solver is None:
             Acon = _csc(values, self._rows, self._indptr, self._csc_shape)
             self._solver = clarabel.DefaultSolver(
@@ -1269,30 +1272,27 @@ class FastSynthesis:
             self._solver.unset_termination_callback()
         return self._solver.solve()
 
-    def _solve_once(self, A: np.ndarray, B: np.ndarray, alpha: float) -> Design:
-        t0 = time.perf_counter()
-        early = self.stop_when_feasible
+    def _attempt(self, A: np.ndarray, B: np.ndarray, alpha: float, early: bool):
+        """``(solution, status, error text)`` of one Clarabel run, under the lock."""
         with self._lock:
             try:
                 sol = self._clarabel(A, B, alpha, early=early)
-                status, err = str(sol.status), ""
+                return sol, str(sol.status), ""
             except Exception as exc:  # noqa: BLE001 -- any Clarabel failure is a solver error
                 self._solver = None
-                sol, status, err = None, SOLVER_ERROR, str(exc)
-        if status == "CallbackTerminated":
-            design = self._design(A, B, alpha, sol, "Solved", "", t0, early=True)
-            if design.certified:
-                return design
-            with self._lock:  # the early iterate failed the certificate: solve to the end
-                try:
-                    sol = self._clarabel(A, B, alpha, early=False)
-                    status, err = str(sol.status), ""
-                except Exception as exc:  # noqa: BLE001
-                    self._solver = None
-                    sol, status, err = None, SOLVER_ERROR, str(exc)
-            full = self._design(A, B, alpha, sol, status, err, t0)
-            return replace(full, attempts=design.attempts + full.attempts)
-        return self._design(A, B, alpha, sol, status, err, t0)
+                return None, SOLVER_ERROR, str(exc)
+
+    def _solve_once(self, A: np.ndarray, B: np.ndarray, alpha: float) -> Design:
+        t0 = time.perf_counter()
+        sol, status, err = self._attempt(A, B, alpha, self.stop_when_feasible)
+        if status != "CallbackTerminated":
+            return self._design(A, B, alpha, sol, status, err, t0)
+        design = self._design(A, B, alpha, sol, "Solved", "", t0, early=True)
+        if design.certified:
+            return design
+        # the early iterate failed the certificate: solve to Clarabel's own tolerances
+        full = self._design(A, B, alpha, *self._attempt(A, B, alpha, False), t0)
+        return replace(full, attempts=design.attempts + full.attempts)
 
     def _design(self, A, B, alpha, sol, status, err, t0, *, early=False) -> Design:
         o = self.options
