@@ -31,14 +31,14 @@ from types import SimpleNamespace
 
 import numpy as np
 
-import fuzzypdc._kernels as kernels
-from fuzzypdc.controllers.classical import ClassicalController
-from fuzzypdc.controllers.pdc import PDCController
-from fuzzypdc.paths import Reference, paper_path
-from fuzzypdc.robot import sinc
-from fuzzypdc.simulation import simulate
+import fuzzypdc.robot._kernels as kernels
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.controllers.pdc import PDCController
+from fuzzypdc.robot.kinematics import sinc
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.robot.tracking import ERROR_BOX, robot_ts_model
 from fuzzypdc.synthesis import FastSynthesis, SynthesisProblem, certify, synthesize
-from fuzzypdc.tracking import ERROR_BOX, robot_ts_model
 
 EQUAL_TOL = 1e-9  # outputs of the other libraries against fuzzypdc's
 
@@ -244,9 +244,9 @@ def cold_compile_seconds():
 
     code = (
         "import time; t=time.perf_counter(); import numpy as np;"
-        "from fuzzypdc.simulation import simulate;"
-        "from fuzzypdc.controllers.classical import ClassicalController;"
-        "from fuzzypdc.paths import Reference, paper_path;"
+        "from fuzzypdc.robot.simulation import simulate;"
+        "from fuzzypdc.robot.controllers.classical import ClassicalController;"
+        "from fuzzypdc.robot.paths import Reference, paper_path;"
         "r=Reference(paper_path('a'));"
         "t=time.perf_counter(); simulate(r, ClassicalController(), np.zeros(3), dt=0.01);"
         "simulate(r, ClassicalController(), np.zeros((100,3)), dt=0.01);"
@@ -269,7 +269,7 @@ def bench_simulation(tab, cfg, reference):
     # evaluation groups do not stabilise the robot, which then spins (|omega| up to 1e3 rad/s,
     # a third of the stages wrapping e_theta in the kernel's scalar fix-up): a worst case, not
     # a use.
-    from fuzzypdc.robot_design import design_type1
+    from fuzzypdc.robot.design import design_type1
 
     pdc = design_type1(reference, e0=e0).controller()
     dt = 1e-3
@@ -615,9 +615,9 @@ def _check(name, got, want):
 
 def it2_problem(model, F):
     """IT2 model of the paper's premises with footprints 10% of each range wide, and its PDC."""
-    from fuzzypdc.controllers.it2pdc import IT2PDCController
-    from fuzzypdc.tracking import robot_coefficients
-    from fuzzypdc.type2 import IT2Premise, IT2TSModel
+    from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
+    from fuzzypdc.robot.tracking import robot_coefficients
+    from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel
 
     prem = []
     for nm, a, b in zip(model.names, model.low, model.high):

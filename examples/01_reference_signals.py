@@ -15,7 +15,7 @@ matplotlib.use("Agg")  # headless: no window, works in CI
 import matplotlib.pyplot as plt
 import numpy as np
 
-from fuzzypdc.paths import FixedDuration, Reference, paper_path
+from fuzzypdc.robot.paths import FixedDuration, Reference, paper_path
 
 out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="fuzzypdc-01-"))
 out.mkdir(parents=True, exist_ok=True)

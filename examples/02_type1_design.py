@@ -8,10 +8,10 @@ check of the returned gains and the closed-loop poles of the local loops A_i - B
 
 import numpy as np
 
-from fuzzypdc.analysis import closed_loop_poles
-from fuzzypdc.paths import Reference, paper_path
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.robot.tracking import ERROR_BOX, robot_ts_model
 from fuzzypdc.synthesis import synthesize
-from fuzzypdc.tracking import ERROR_BOX, robot_ts_model
+from fuzzypdc.ts.analysis import closed_loop_poles
 
 reference = Reference(paper_path("a"))
 

@@ -16,13 +16,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from fuzzypdc.controllers.classical import ClassicalController
-from fuzzypdc.controllers.pdc import PDCController
-from fuzzypdc.metrics import metrics_summary, tracking_metrics
-from fuzzypdc.paths import Reference, paper_path
-from fuzzypdc.simulation import simulate
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.controllers.pdc import PDCController
+from fuzzypdc.robot.metrics import metrics_summary, tracking_metrics
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.robot.tracking import ERROR_BOX, robot_ts_model
 from fuzzypdc.synthesis import synthesize
-from fuzzypdc.tracking import ERROR_BOX, robot_ts_model
 
 out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="fuzzypdc-03-"))
 out.mkdir(parents=True, exist_ok=True)

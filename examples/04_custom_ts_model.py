@@ -13,8 +13,8 @@ bounded on |x1| <= 60 deg by [sinc(60 deg), 1].  Inside that range the 2-rule mo
 
 import numpy as np
 
-from fuzzypdc.fuzzy import PremiseVariable, TSModel
 from fuzzypdc.synthesis import synthesize
+from fuzzypdc.ts.model import PremiseVariable, TSModel
 
 g, l, m, b = 9.81, 0.5, 0.2, 0.01  # [m/s^2], [m], [kg], [N m s]
 angle_max = np.deg2rad(60.0)  # [rad] region where the model is exact

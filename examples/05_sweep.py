@@ -4,14 +4,14 @@ Run:  python examples/05_sweep.py [OUTPUT_DIR]
 
 The built-in "toy" point has a closed form (feasible inside the unit disc), so the sweep takes a
 second; replace it by point = "design" (a 16-rule LMI design per point, see
-fuzzypdc.sweep_points) to map where the robot's LMIs stay feasible.
+fuzzypdc.study.points) to map where the robot's LMIs stay feasible.
 """
 
 import sys
 import tempfile
 from pathlib import Path
 
-from fuzzypdc.sweep import SweepSpec, read_records, run_sweep
+from fuzzypdc.study.sweep import SweepSpec, read_records, run_sweep
 
 
 def main(out: Path) -> None:

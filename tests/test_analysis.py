@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.analysis import box_excursion, certified_region, closed_loop_poles, damping
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.fuzzy import PremiseVariable, TSModel
-from fuzzypdc.tracking import ERROR_BOX
+from fuzzypdc.robot.tracking import ERROR_BOX
+from fuzzypdc.ts.analysis import box_excursion, certified_region, closed_loop_poles, damping
+from fuzzypdc.ts.model import PremiseVariable, TSModel
 
 TOL = 1e-10
 

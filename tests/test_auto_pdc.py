@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from fuzzypdc.controllers.auto_pdc import AutoPDCController
-from fuzzypdc.paths import FastestTimeLaw, Reference, paper_path
-from fuzzypdc.simulation import simulate
+from fuzzypdc.robot.controllers.auto_pdc import AutoPDCController
+from fuzzypdc.robot.paths import FastestTimeLaw, Reference, paper_path
+from fuzzypdc.robot.simulation import simulate
 from fuzzypdc.synthesis import certify
 
 E0 = np.array([-0.1, -0.1, np.deg2rad(-6.0)])

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.controllers.classical import ClassicalController
-from fuzzypdc.controllers.kanayama import KanayamaController, kanayama_lyapunov
-from fuzzypdc.controllers.lqr import LQRController, linearised_matrices, lqr_gain
-from fuzzypdc.controllers.pid import PIDController
-from fuzzypdc.controllers.ramsete import RamseteController, ramsete_gain, ramsete_lyapunov
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.paths import Reference, paper_path
-from fuzzypdc.robot import DifferentialDrive, error_dynamics
-from fuzzypdc.simulation import simulate
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.controllers.kanayama import KanayamaController, kanayama_lyapunov
+from fuzzypdc.robot.controllers.lqr import LQRController, linearised_matrices, lqr_gain
+from fuzzypdc.robot.controllers.pid import PIDController
+from fuzzypdc.robot.controllers.ramsete import RamseteController, ramsete_gain, ramsete_lyapunov
+from fuzzypdc.robot.kinematics import DifferentialDrive, error_dynamics
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.robot.simulation import simulate
 
 try:
     import casadi  # noqa: F401
@@ -42,7 +42,7 @@ def _baselines():
         LQRController(),
     ]
     if HAVE_CASADI:
-        from fuzzypdc.controllers.mpc import MPCController
+        from fuzzypdc.robot.controllers.mpc import MPCController
 
         out.append(MPCController(robot=DifferentialDrive(wheel_speed_max=120.0)))
     return out
@@ -190,7 +190,7 @@ def test_params_are_the_tunables():
 
 @pytest.mark.skipif(not HAVE_CASADI, reason="casadi not installed (pip install fuzzypdc[mpc])")
 def test_mpc_respects_wheel_limit_at_every_step(path_a):
-    from fuzzypdc.controllers.mpc import MPCController
+    from fuzzypdc.robot.controllers.mpc import MPCController
 
     limit = 45.0  # [rad/s] well below the reference's own peak wheel speed (about 67 rad/s)
     robot = DifferentialDrive(wheel_speed_max=limit)
@@ -206,7 +206,7 @@ def test_mpc_respects_wheel_limit_at_every_step(path_a):
 
 @pytest.mark.skipif(not HAVE_CASADI, reason="casadi not installed (pip install fuzzypdc[mpc])")
 def test_mpc_needs_reset_and_validates():
-    from fuzzypdc.controllers.mpc import MPCController
+    from fuzzypdc.robot.controllers.mpc import MPCController
 
     with pytest.raises(InvalidInputError, match="horizon"):
         MPCController(horizon=0)

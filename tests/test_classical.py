@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.controllers.classical import ClassicalController, classical_gains
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.robot import error_matrices
+from fuzzypdc.robot.controllers.classical import ClassicalController, classical_gains
+from fuzzypdc.robot.kinematics import error_matrices
 
 POLE_TOL = 1e-8
 

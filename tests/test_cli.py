@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fuzzypdc.cli import main
-from fuzzypdc.paths import Reference, paper_path
+from fuzzypdc.robot.paths import Reference, paper_path
 
 EXTREME_TOL = 1e-6
 
@@ -79,8 +79,8 @@ def test_reference_module_agrees_with_cli(capsys):
 
 
 def test_design_json_is_certified_and_checks_out(capsys):
+    from fuzzypdc.robot.tracking import robot_ts_model
     from fuzzypdc.synthesis import certify
-    from fuzzypdc.tracking import robot_ts_model
 
     assert main(["design", "--json"]) == 0
     entry = json.loads(capsys.readouterr().out)

@@ -8,7 +8,12 @@ import json
 import numpy as np
 import pytest
 
-from fuzzypdc.compare import (
+from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.controllers.kanayama import KanayamaController
+from fuzzypdc.robot.controllers.ramsete import RamseteController
+from fuzzypdc.robot.metrics import tracking_metrics
+from fuzzypdc.study.compare import (
     RANKED_METRICS,
     TABLE_METRICS,
     _rank,
@@ -16,12 +21,7 @@ from fuzzypdc.compare import (
     make_controller,
     run_comparison,
 )
-from fuzzypdc.controllers.classical import ClassicalController
-from fuzzypdc.controllers.kanayama import KanayamaController
-from fuzzypdc.controllers.ramsete import RamseteController
-from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.metrics import tracking_metrics
-from fuzzypdc.scenarios import scenario_suite
+from fuzzypdc.study.scenarios import scenario_suite
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +90,7 @@ def test_csv_has_a_line_per_row(small):
 
 
 def test_figures_are_built_from_data(small, tmp_path):
-    from fuzzypdc.plots.compare import metric_bars, metric_panel, trajectories_overlay
+    from fuzzypdc.report.plots.compare import metric_bars, metric_panel, trajectories_overlay
 
     res, _ = small
     fig = metric_bars(res.to_dict(), "ise", path=tmp_path / "ise.png")
@@ -110,7 +110,7 @@ def test_unknown_controller_is_refused():
 
 
 def test_command_writes_json_csv_and_figures(tmp_path, capsys):
-    from fuzzypdc.commands import compare as cmd
+    from fuzzypdc.cli.commands import compare as cmd
 
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command")

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.controllers.classical import ClassicalController
 from fuzzypdc.errors import InvalidInputError, PathError
-from fuzzypdc.family import (
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.family import (
     NOMINAL,
     PAPER_FAMILIES,
     PARAMETERS,
@@ -13,9 +13,9 @@ from fuzzypdc.family import (
     UncertaintySet,
     control_points_from_parameters,
 )
-from fuzzypdc.paths import BezierCurve, paper_path
-from fuzzypdc.simulation import simulate
-from fuzzypdc.tracking import premise_bounds
+from fuzzypdc.robot.paths import BezierCurve, paper_path
+from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.robot.tracking import premise_bounds
 
 SIGNAL_TOL = 1e-11  # batched signals against one-path Reference, [m], [rad], [m/s], [rad/s]
 EXTREME_TOL = 1e-9  # per-path extremes against Reference.summary (refined to ~1e-12 in s)

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.fuzzy import PremiseVariable, TSModel, rule_bits, sector_grades
+from fuzzypdc.ts.model import PremiseVariable, TSModel, rule_bits, sector_grades
 
 EXACT_TOL = 1e-12
 RNG = np.random.default_rng(12345)

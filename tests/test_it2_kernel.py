@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-import fuzzypdc._kernels as K
-from fuzzypdc.controllers.it2pdc import IT2PDCController
-from fuzzypdc.family import PAPER_FAMILIES
-from fuzzypdc.type2 import robot_it2_model
+import fuzzypdc.robot._kernels as K
+from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
+from fuzzypdc.robot.family import PAPER_FAMILIES
+from fuzzypdc.robot.tracking import robot_it2_model
 
 SAME_TOL = 1e-12  # kernel against numpy path: same formula, products in a different order
 BOX = np.array([0.2, 0.2, np.pi / 2])
@@ -114,7 +114,7 @@ def test_non_finite_premise_raises_as_the_numpy_path(model):
 
 
 def test_custom_premises_take_the_numpy_path(model):
-    from fuzzypdc.tracking import premises
+    from fuzzypdc.robot.tracking import premises
 
     ctrl = IT2PDCController(model, np.ones((16, 2, 3)), premises=lambda e, ref: premises(e, ref))
     assert ctrl._kernel_args is None

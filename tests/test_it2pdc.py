@@ -5,16 +5,17 @@ import time
 import numpy as np
 import pytest
 
-from fuzzypdc import robot
-from fuzzypdc.analysis import certified_region
-from fuzzypdc.controllers.base import Controller
-from fuzzypdc.controllers.it2pdc import IT2PDCController
-from fuzzypdc.controllers.pdc import PDCController
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.family import PAPER_FAMILIES
-from fuzzypdc.simulation import simulate
-from fuzzypdc.tracking import premises, robot_ts_model_from_premises
-from fuzzypdc.type2 import IT2Premise, IT2TSModel, robot_it2_model, synthesize_it2
+from fuzzypdc.robot import kinematics as robot
+from fuzzypdc.robot.controllers.base import Controller
+from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
+from fuzzypdc.robot.controllers.pdc import PDCController
+from fuzzypdc.robot.family import PAPER_FAMILIES
+from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.robot.tracking import premises, robot_it2_model, robot_ts_model_from_premises
+from fuzzypdc.synthesis.it2 import synthesize_it2
+from fuzzypdc.ts.analysis import certified_region
+from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel
 
 TOL = 1e-12
 BOX = np.array([0.2, 0.2, np.pi / 2])

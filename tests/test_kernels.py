@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-import fuzzypdc._kernels as K
-from fuzzypdc.controllers.classical import ClassicalController
-from fuzzypdc.controllers.pdc import PDCController
-from fuzzypdc.robot import DifferentialDrive, sinc
-from fuzzypdc.simulation import simulate
-from fuzzypdc.tracking import premises_from_ranges, robot_ts_model_from_premises
+import fuzzypdc.robot._kernels as K
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.controllers.pdc import PDCController
+from fuzzypdc.robot.kinematics import DifferentialDrive, sinc
+from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.robot.tracking import premises_from_ranges, robot_ts_model_from_premises
 
 SAME_TOL = 1e-10  # fast path against numpy path: same arithmetic, different rounding order
 FORMULA_TOL = 1e-12  # batched kernel against the closed form
@@ -210,7 +210,7 @@ def test_rotation_by_small_angles_is_libm_to_a_few_ulp():
 
 
 def test_sinc_from_a_given_sine_matches_sinc():
-    """`_sinc_of` (angle-difference sine, series near 0) against `fuzzypdc.robot.sinc`."""
+    """`_sinc_of` (angle-difference sine, series near 0) against `kinematics.sinc`."""
     rng = np.random.default_rng(4)
     a = np.concatenate(
         [rng.uniform(-np.pi, np.pi, 2000), 10.0 ** rng.uniform(-12, -1, 500), [0.0, 1e-2]]

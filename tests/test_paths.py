@@ -1,4 +1,4 @@
-"""Tests of fuzzypdc.paths: Bezier curves, time laws and reference signals (SPEC section 2)."""
+"""Tests of robot.paths: Bezier curves, time laws and reference signals (SPEC section 2)."""
 
 import json
 import math
@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzypdc.errors import PathError
-from fuzzypdc.paths import (
+from fuzzypdc.robot.paths import (
     PAPER_PATHS,
     BezierCurve,
     FastestTimeLaw,

@@ -5,13 +5,13 @@ import time
 import numpy as np
 import pytest
 
-from fuzzypdc import robot
-from fuzzypdc.controllers.base import Controller
-from fuzzypdc.controllers.pdc import PDCController
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.fuzzy import PremiseVariable, TSModel
-from fuzzypdc.paths import Reference, paper_path
-from fuzzypdc.tracking import premises, robot_ts_model
+from fuzzypdc.robot import kinematics as robot
+from fuzzypdc.robot.controllers.base import Controller
+from fuzzypdc.robot.controllers.pdc import PDCController
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.robot.tracking import premises, robot_ts_model
+from fuzzypdc.ts.model import PremiseVariable, TSModel
 
 TOL = 1e-12
 

@@ -22,7 +22,7 @@ import pytest
 
 from fuzzypdc.cli import main
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.results_schema import load_schema, validate_results
+from fuzzypdc.report.schema import load_schema, validate_results
 
 #: A study small enough to run in seconds; every table that costs time is cut down.
 SMALL_CONFIG = """\

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.robot import (
+from fuzzypdc.robot.kinematics import (
     DifferentialDrive,
     error_dynamics,
     error_matrices,

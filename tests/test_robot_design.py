@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.analysis import box_excursion
-from fuzzypdc.config import DEFAULT_CONFIG
-from fuzzypdc.paths import Reference, paper_path
-from fuzzypdc.robot_design import DEFAULT_OBJECTIVE, design_type1, start_options_from_config
-from fuzzypdc.simulation import simulate
+from fuzzypdc.robot.design import DEFAULT_OBJECTIVE, design_type1, start_options_from_config
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.robot.tracking import ERROR_BOX
+from fuzzypdc.study.config import DEFAULT_CONFIG
 from fuzzypdc.synthesis import certify
-from fuzzypdc.tracking import ERROR_BOX
+from fuzzypdc.ts.analysis import box_excursion
 
 E0 = np.array([-0.1, -0.1, np.deg2rad(-6.0)])
 V_DECREASE_TOL = 1e-9  # relative, on V(t_k+1) - V(t_k) along an RK4 trajectory

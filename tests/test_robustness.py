@@ -6,12 +6,12 @@ import json
 import numpy as np
 import pytest
 
-from fuzzypdc.config import DEFAULT_CONFIG
-from fuzzypdc.family import PAPER_FAMILIES
-from fuzzypdc.paths import Reference, paper_path
-from fuzzypdc.report import Section
-from fuzzypdc.robot import DifferentialDrive
-from fuzzypdc.robustness import (
+from fuzzypdc.report.html import Section
+from fuzzypdc.robot.family import PAPER_FAMILIES
+from fuzzypdc.robot.kinematics import DifferentialDrive
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.study.config import DEFAULT_CONFIG
+from fuzzypdc.study.robustness import (
     STUDY_METRICS,
     design_family_controllers,
     feasibility_map,
@@ -20,7 +20,7 @@ from fuzzypdc.robustness import (
     robustness_study,
     type1_options_from_config,
 )
-from fuzzypdc.study import StudyContext
+from fuzzypdc.study.runner import StudyContext
 
 BOX = np.array([0.2, 0.2, np.pi / 2])
 E0 = np.array([-0.1, -0.1, np.deg2rad(-6.0)])
@@ -83,7 +83,7 @@ def test_study_shapes_and_region_measures(study):
 
 def test_runs_starting_inside_never_leave_the_certified_region(designs):
     # initial errors on 0.9 x the level set of the type-2 design: no exit allowed
-    from fuzzypdc.analysis import certified_region
+    from fuzzypdc.ts.analysis import certified_region
 
     P = designs.designs["type2"].P
     e0 = 0.9 * certified_region(P, BOX).boundary_points(1, seed=2)[0]

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.paths import Reference
-from fuzzypdc.references import CircleReference, LemniscateReference, sharp_s_curve
-from fuzzypdc.scenarios import (
+from fuzzypdc.robot.paths import Reference
+from fuzzypdc.robot.references import CircleReference, LemniscateReference, sharp_s_curve
+from fuzzypdc.study.scenarios import (
     E0_PAPER,
     NOMINAL_SCENARIOS,
     SCENARIO_NAMES,

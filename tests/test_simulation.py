@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.controllers.base import Controller
-from fuzzypdc.controllers.classical import ClassicalController
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.metrics import tracking_metrics
-from fuzzypdc.robot import DifferentialDrive
-from fuzzypdc.simulation import simulate
+from fuzzypdc.robot.controllers.base import Controller
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.kinematics import DifferentialDrive
+from fuzzypdc.robot.metrics import tracking_metrics
+from fuzzypdc.robot.simulation import simulate
 
 ORDER_TOL = 0.3  # the observed RK4 order must lie within 4 +- this
 

@@ -1,4 +1,4 @@
-"""Tests of fuzzypdc.sweep: config, resumable output, failures, pool and Dask backends, figures."""
+"""Tests of study.sweep: config, resumable output, failures, pool and Dask backends, figures."""
 
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzypdc.commands import sweep as sweep_command
+from fuzzypdc.cli.commands import sweep as sweep_command
 from fuzzypdc.errors import ConfigError, InvalidInputError
-from fuzzypdc.sweep import (
+from fuzzypdc.study.sweep import (
     CONFIG_KEYS,
     SweepSpec,
     _run_point,
@@ -182,7 +182,7 @@ def test_unknown_point_and_bad_signature_are_config_errors(tmp_path):
 
 
 def test_import_path_resolves_and_registry_refuses_a_taken_name():
-    assert resolve_point("fuzzypdc.sweep:toy_point") is resolve_point("toy")
+    assert resolve_point("fuzzypdc.study.sweep:toy_point") is resolve_point("toy")
     with pytest.raises(InvalidInputError, match="already taken"):
 
         @register_point("toy")
@@ -314,7 +314,7 @@ def test_sigint_then_resume_loses_and_recomputes_no_finished_point(tmp_path):
     fixed = {"marker_dir": str(markers), "sleep": 0.1}
     script = textwrap.dedent(
         f"""
-        from fuzzypdc.sweep import SweepSpec, run_sweep
+        from fuzzypdc.study.sweep import SweepSpec, run_sweep
         if __name__ == "__main__":
             spec = SweepSpec(name="t", point="toy", grid={grid!r}, fixed={fixed!r})
             run_sweep(spec, {str(out)!r}, n_workers={N_WORKERS}, progress=False)
@@ -442,7 +442,7 @@ def test_cli_runs_resumes_and_prints_json(tmp_path, capsys):
 
 
 def test_figures_show_the_feasibility_and_decay_rate_of_the_records(tmp_path):
-    plots_sweep = pytest.importorskip("fuzzypdc.plots.sweep")
+    plots_sweep = pytest.importorskip("fuzzypdc.report.plots.sweep")
     xs = [-1.0, -0.5, 0.0, 0.5, 1.0]
     spec = SweepSpec(
         name="f", point="toy", grid={"x": xs, "y": [-0.9, 0.0, 0.9]}, fixed={"fail_above": 0.75}

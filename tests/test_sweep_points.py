@@ -1,4 +1,4 @@
-"""Tests of fuzzypdc.sweep_points: the design and Monte Carlo sweep points, their caches, and a
+"""Tests of fuzzypdc.study.points: the design and Monte Carlo sweep points, their caches, and a
 small design sweep that gives the same records on the local pool and on a Dask LocalCluster."""
 
 from __future__ import annotations
@@ -8,12 +8,12 @@ import warnings
 import numpy as np
 import pytest
 
-from fuzzypdc import sweep_points
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.paths import paper_path
-from fuzzypdc.sweep import SweepSpec, _run_point, resolve_point, run_sweep
+from fuzzypdc.robot.paths import paper_path
+from fuzzypdc.robot.tracking import premises_from_ranges, robot_ts_model_from_premises
+from fuzzypdc.study import points as sweep_points
+from fuzzypdc.study.sweep import SweepSpec, _run_point, resolve_point, run_sweep
 from fuzzypdc.synthesis import certify
-from fuzzypdc.tracking import premises_from_ranges, robot_ts_model_from_premises
 
 #: Two workers everywhere: the test machines have two cores.
 N_WORKERS = 2

@@ -5,10 +5,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fuzzypdc import robot
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.paths import Reference, paper_path
-from fuzzypdc.tracking import (
+from fuzzypdc.robot import kinematics as robot
+from fuzzypdc.robot.paths import Reference, paper_path
+from fuzzypdc.robot.tracking import (
     ERROR_BOX,
     PREMISE_NAMES,
     premise_bounds,
@@ -133,7 +133,7 @@ def test_box_default_is_the_papers():
 
 
 def test_scenario_certificate():
-    from fuzzypdc.tracking import scenario_certificate
+    from fuzzypdc.robot.tracking import scenario_certificate
 
     P = np.diag([25.0, 25.0, 4.0 / np.pi**2])
     e0 = np.array([-0.1, -0.1, np.deg2rad(-6.0)])
@@ -147,13 +147,13 @@ def test_scenario_certificate():
 
 @pytest.fixture(scope="module")
 def reduced_design(model_a):
-    from fuzzypdc.tracking import robust_reduced_design
+    from fuzzypdc.robot.tracking import robust_reduced_design
 
     return robust_reduced_design(model_a, decay_rate=1.0)
 
 
 def test_reduced_robot_model(model_a):
-    from fuzzypdc.tracking import reduced_robot_model
+    from fuzzypdc.robot.tracking import reduced_robot_model
 
     red = reduced_robot_model(model_a)
     assert red.n_rules == 4 and red.names == PREMISE_NAMES[:2]
@@ -184,7 +184,7 @@ def test_reduced_design_certified_for_full_nonlinear_model(model_a, reduced_desi
 
 
 def test_reduced_certificate_rejects_bad_gains(model_a, reduced_design):
-    from fuzzypdc.tracking import reduced_certificate
+    from fuzzypdc.robot.tracking import reduced_certificate
 
     d = reduced_design
     keep = PREMISE_NAMES[:2]
@@ -195,7 +195,7 @@ def test_reduced_certificate_rejects_bad_gains(model_a, reduced_design):
 
 
 def test_reduced_design_infeasible_reported(model_a):
-    from fuzzypdc.tracking import robust_reduced_design
+    from fuzzypdc.robot.tracking import robust_reduced_design
 
     d = robust_reduced_design(
         model_a, decay_rate=40.0, e0=[0.1, 0.1, 0.1], region_box=ERROR_BOX, input_bound=1.0

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from fuzzypdc.compare import BASELINES, load_tuned
 from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.study.compare import BASELINES, load_tuned
 
 
 def test_shipped_tuning_is_within_its_space_and_never_worse_than_the_defaults():

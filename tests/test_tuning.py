@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.controllers.classical import ClassicalController
-from fuzzypdc.controllers.ramsete import RamseteController
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.scenarios import scenario_suite
-from fuzzypdc.tuning import Objective, parse_space, tune
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.controllers.ramsete import RamseteController
+from fuzzypdc.study.scenarios import scenario_suite
+from fuzzypdc.study.tuning import Objective, parse_space, tune
 
 BUDGET = 6
 
@@ -49,8 +49,8 @@ def test_budget_is_respected_and_defaults_are_never_beaten_by_worse(ramsete_run)
 
 def test_objective_matches_its_formula(tuning_set):
     """The default's objective equals the formula computed by hand."""
-    from fuzzypdc.metrics import tracking_metrics
-    from fuzzypdc.tuning import _FeedforwardOnly
+    from fuzzypdc.robot.metrics import tracking_metrics
+    from fuzzypdc.study.tuning import _FeedforwardOnly
 
     obj = Objective(effort_weight=0.05)
     r = tune(ClassicalController, {"zeta": (0.2, 2.0)}, tuning_set, objective=obj, budget=2)

@@ -6,20 +6,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.family import PAPER_FAMILIES
-from fuzzypdc.fuzzy import PremiseVariable, TSModel, sector_grades
-from fuzzypdc.robot import sinc
-from fuzzypdc.synthesis import certify
-from fuzzypdc.tracking import robot_ts_model_from_premises
-from fuzzypdc.type2 import (
-    IT2Premise,
-    IT2TSModel,
-    certify_it2,
-    check_ratio_bounds,
+from fuzzypdc.robot.family import PAPER_FAMILIES
+from fuzzypdc.robot.kinematics import sinc
+from fuzzypdc.robot.tracking import (
     robot_it2_model,
     robot_it2_model_from_ranges,
-    synthesize_it2,
+    robot_ts_model_from_premises,
 )
+from fuzzypdc.synthesis import certify
+from fuzzypdc.synthesis.it2 import certify_it2, synthesize_it2
+from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel, check_ratio_bounds
+from fuzzypdc.ts.model import PremiseVariable, TSModel, sector_grades
 
 BOX = np.array([0.2, 0.2, np.pi / 2])
 ORDER_TOL = 1e-15  # lower <= upper + ORDER_TOL before the numerical min (rounding only)

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import InvalidInputError
+from fuzzypdc.errors import InvalidInputError
 
 __all__ = ["as_array", "check_shape", "check_finite", "check_positive", "check_keywords"]
 

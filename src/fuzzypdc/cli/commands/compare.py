@@ -1,0 +1,125 @@
+"""`fuzzypdc compare`: controllers x scenarios table, ranks, figures, optional fair tuning."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from fuzzypdc.study.compare import RANKED_METRICS, controller_names, run_comparison
+from fuzzypdc.study.scenarios import SCENARIO_NAMES
+
+__all__ = ["add_parser", "run"]
+
+#: Scenarios whose trajectories are drawn overlaid when --out is given.
+OVERLAY_SCENARIOS = ("paper_a", "s_curve")
+
+
+def _names(text):
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``compare`` command to ``subparsers``."""
+    parser = subparsers.add_parser(
+        "compare",
+        help="compare tracking controllers on the scenario suite",
+        description=(
+            "Simulate every controller on every scenario (all initial errors of a scenario as "
+            "one batch) and report ISE, effort, smoothness, saturation time and the rest of the "
+            "metrics, mean and spread, with the rank of each controller per metric and "
+            f"scenario. Controllers: {', '.join(controller_names(include_slow=True))} "
+            "(mpc needs pip install fuzzypdc[mpc] and is slow). "
+            f"Scenarios: {', '.join(SCENARIO_NAMES)}."
+        ),
+    )
+    parser.add_argument(
+        "--controllers",
+        type=_names,
+        default=None,
+        help="comma-separated controller names (default: all but mpc)",
+    )
+    parser.add_argument(
+        "--scenarios",
+        type=_names,
+        default=None,
+        help="comma-separated scenario names (default: the whole suite)",
+    )
+    parser.add_argument(
+        "--tune",
+        action="store_true",
+        help="tune every tunable controller first (same objective, nominal scenarios, budget "
+        "and seed for all) and compare the tuned ones",
+    )
+    parser.add_argument(
+        "--budget", type=int, default=None, help="tuning evaluations per controller (default 40)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of scenarios and tuning")
+    parser.add_argument(
+        "--n-initial", type=int, default=3, help="initial errors per scenario (default 3)"
+    )
+    parser.add_argument(
+        "--out", default=None, help="folder for comparison.json, comparison.csv and figures"
+    )
+    parser.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    parser.set_defaults(run=run)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the comparison; write files to ``--out``; print a table or JSON."""
+    quiet = args.json
+
+    def progress(ctrl, scen):
+        if not quiet:
+            print(f"  {ctrl:>10s} on {scen}", file=sys.stderr)
+
+    result = run_comparison(
+        args.controllers,
+        args.scenarios,
+        tune=args.tune,
+        budget=args.budget,
+        seed=args.seed,
+        n_initial=args.n_initial,
+        keep_results=args.out is not None,
+        progress=progress,
+    )
+    if args.out is not None:
+        _write(result, Path(args.out))
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+    else:
+        print(result.to_markdown())
+        print()
+        print("mean rank over scenarios (" + ", ".join(RANKED_METRICS) + "):")
+        for name, ranks in result.mean_rank().items():
+            print(f"  {name:>10s}  " + "  ".join(f"{ranks[m]:.2f}" for m in RANKED_METRICS))
+    return 0
+
+
+def _write(result, out: Path) -> None:
+    from fuzzypdc.report.plots.compare import metric_panel, trajectories_overlay
+
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "comparison.json", "w", encoding="utf-8") as fh:
+        json.dump(result.to_dict(), fh, indent=2, allow_nan=False)
+    result.to_csv(out / "comparison.csv")
+    if result.tuning:
+        with open(out / "tuned_params.json", "w", encoding="utf-8") as fh:
+            json.dump(result.tuning, fh, indent=2, allow_nan=False)
+    import matplotlib.pyplot as plt
+
+    fig = metric_panel(result)
+    for ext in ("png", "svg"):
+        fig.savefig(out / f"compare_metrics.{ext}")
+    plt.close(fig)
+    scenarios = {s for _, s in result.trajectories}
+    for scen in OVERLAY_SCENARIOS:
+        if scen not in scenarios:
+            continue
+        runs = {c: r for (c, s), r in result.trajectories.items() if s == scen}
+        fig = trajectories_overlay(runs, title=f"{scen}: first initial error")
+        for ext in ("png", "svg"):
+            fig.savefig(out / f"compare_trajectories_{scen}.{ext}")
+        plt.close(fig)

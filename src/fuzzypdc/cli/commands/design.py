@@ -1,0 +1,84 @@
+"""``fuzzypdc design``: a type-1 PDC design for a path, certified independently of the solver."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "design",
+        help="design a certified type-1 PDC controller for a path",
+        description="Build the 16-rule T-S model of the robot's tracking error for a path, "
+        "solve the LMIs and check the answer with numpy. Defaults come from the study "
+        "configuration's [type1] table; options here override them.",
+    )
+    p.add_argument("--config", help="study configuration (TOML)")
+    p.add_argument("--path", choices=["a", "b", "c", "d"], help="one of the paper's paths")
+    p.add_argument("--objective", choices=["feasibility", "max-decay", "guaranteed-cost"])
+    p.add_argument("--conditions", choices=["tanaka-wang", "tuan"])
+    p.add_argument("--decay-rate", type=float, help="imposed decay rate of V [1/s]")
+    p.add_argument(
+        "--input-bound", type=float, help="bound on |u_B| over the certified ellipsoid through e0"
+    )
+    p.add_argument(
+        "--certified-start",
+        action="store_true",
+        help="require the certified level set to contain e0 and lie in the box",
+    )
+    p.add_argument("--json", action="store_true", help="print the design as JSON")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    from fuzzypdc.io import to_jsonable
+    from fuzzypdc.robot.design import design_type1, options_from_config
+    from fuzzypdc.study.config import load_config
+    from fuzzypdc.study.runner import build_reference, initial_error
+
+    config = load_config(args.config)
+    if args.path:
+        config["path"]["label"] = args.path
+        config["path"]["control_points"] = []
+    cfg = config["type1"]
+    if args.objective:
+        cfg["objective"] = args.objective
+    if args.conditions:
+        cfg["conditions"] = args.conditions
+    if args.decay_rate is not None:
+        cfg["decay_rate"] = args.decay_rate
+    if args.input_bound is not None:
+        cfg["input_bound"] = args.input_bound
+    if cfg["objective"] == "max-decay":
+        cfg["decay_rate"] = 0.0
+    reference = build_reference(config)
+    e0 = initial_error(config)
+    box, opts = options_from_config(cfg)
+    if args.certified_start:
+        opts["region_box"] = True
+    rd = design_type1(reference, e0=e0, box=box, name="type1", **opts)
+    entry = rd.entry()
+    if args.json:
+        print(json.dumps(to_jsonable(entry), indent=2))
+    else:
+        d = rd.design
+        print(f"status:     {d.status} ({'certified' if d.certified else 'NOT certified'})")
+        print(f"conditions: {d.conditions}, objective {d.options.objective}")
+        print(f"message:    {d.message}")
+        if d.decay_rate is not None:
+            print(f"decay rate: {d.decay_rate:.6g} 1/s")
+        if d.certified:
+            print(f"P =\n{np.array2string(d.P, precision=5)}")
+            poles = entry["poles"]
+            print(
+                f"local poles: Re in {poles['local_real_range']}, damping in "
+                f"{poles['local_damping_range']}"
+            )
+            print(f"start: {entry['certified_for_start']['message']}")
+        print(f"time:       {d.total_time:.2f} s")
+    return 0 if rd.certified else 1

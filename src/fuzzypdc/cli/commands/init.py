@@ -1,0 +1,29 @@
+"""``fuzzypdc init``: write a commented example study configuration."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fuzzypdc.errors import InvalidInputError
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("init", help="write a commented example study.toml")
+    p.add_argument("file", nargs="?", default="study.toml", help="where to write [study.toml]")
+    p.add_argument("--force", action="store_true", help="overwrite an existing file")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    from fuzzypdc.io import atomic_write_text
+    from fuzzypdc.study.config import EXAMPLE_CONFIG
+
+    path = Path(args.file)
+    if path.exists() and not args.force:
+        raise InvalidInputError(f"{path} exists; pass --force to overwrite it")
+    atomic_write_text(path, EXAMPLE_CONFIG)
+    print(f"wrote {path}; run it with `fuzzypdc run --config {path}`")
+    return 0

@@ -1,0 +1,139 @@
+"""`fuzzypdc sweep`: run a parameter sweep from a TOML config, on a local pool or a Dask cluster."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from fuzzypdc.errors import FuzzyPDCError, InvalidInputError
+from fuzzypdc.study.sweep import SweepSpec, run_sweep
+
+__all__ = ["add_parser", "run"]
+
+#: Exit code of an interrupted sweep (128 + SIGINT, the shell convention).
+EXIT_INTERRUPTED = 130
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``sweep`` command to ``subparsers`` (from ``ArgumentParser.add_subparsers``)."""
+    parser = subparsers.add_parser(
+        "sweep",
+        help="run a parameter sweep (grid or seeded random sample) with resumable output",
+        description=(
+            "Run a sweep over named parameters. Each finished point is appended to the JSON-lines "
+            "output at once, so an interrupted sweep continues with --resume and loses no "
+            "finished point. A failing point is recorded with its error; the sweep goes on. "
+            "Exit code 0 when the sweep ran (failed points are data: see the summary), 2 for a "
+            "bad config or option, 130 when interrupted."
+        ),
+    )
+    parser.add_argument("--config", required=True, help="sweep config (TOML)")
+    parser.add_argument("--out", required=True, help="output file, one JSON record per line")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--resume", action="store_true", help="continue the sweep in --out, skipping done points"
+    )
+    mode.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    parser.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="with --resume, run the points recorded as errors again",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        help="'local' to start a Dask LocalCluster, or a Dask scheduler address "
+        "tcp://HOST:PORT; default: a local process pool",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes of the pool or the LocalCluster (default: all cores)",
+    )
+    parser.add_argument(
+        "--retries",
+        type=int,
+        default=2,
+        help="times a point whose worker died is run again (default: 2)",
+    )
+    parser.add_argument(
+        "--max-points", type=int, default=None, help="run at most this many new points, then stop"
+    )
+    parser.add_argument(
+        "--figures",
+        default=None,
+        metavar="DIR",
+        help="after the sweep, write its figures into DIR: feasibility and best decay rate "
+        "heatmaps over the two grid parameters (design sweeps), metric distributions (Monte "
+        "Carlo sweeps)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.set_defaults(run=run)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep described by ``args``; return the exit code."""
+    try:
+        spec = SweepSpec.from_toml(args.config)
+        result = run_sweep(
+            spec,
+            args.out,
+            scheduler=args.scheduler,
+            n_workers=args.workers,
+            resume=args.resume,
+            force=args.force,
+            retry_failed=args.retry_failed,
+            retries=args.retries,
+            max_points=args.max_points,
+            progress=not args.quiet,
+        )
+    except InvalidInputError as exc:  # ConfigError included: bad config, options or output
+        print(f"fuzzypdc sweep: error: {exc}", file=sys.stderr)
+        return 2
+    except FuzzyPDCError as exc:
+        print(f"fuzzypdc sweep: failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(
+            f"fuzzypdc sweep: interrupted; the finished points are in {args.out}; "
+            "run again with --resume to continue",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    summary = {"name": spec.name, "point": spec.point, **result.summary()}
+    if args.figures is not None:
+        try:
+            summary["figures"] = [str(p) for p in _write_figures(result.records, args.figures)]
+        except InvalidInputError as exc:
+            print(f"fuzzypdc sweep: error: figures: {exc}", file=sys.stderr)
+            return 2
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"sweep {spec.name!r}: {summary['n_points']} points, {summary['n_ok']} ok, "
+            f"{summary['n_failed']} failed, {summary['n_skipped']} already done, "
+            f"{summary['n_remaining']} left; {result.n_run} run in {result.elapsed:.1f} s "
+            f"({result.points_per_second:.1f} points/s) -> {result.out_path}"
+        )
+        for error_type, count in summary["errors"].items():
+            print(f"  {count} x {error_type}", file=sys.stderr)
+        if args.figures is not None:
+            figures = summary["figures"]
+            print(
+                f"figures: {', '.join(figures)}"
+                if figures
+                else f"figures: none fit these records (nothing written to {args.figures})"
+            )
+    return 0
+
+
+def _write_figures(records, directory) -> list:
+    # Imported here: matplotlib is slow to import and only needed with --figures.
+    from fuzzypdc.report.plots.sweep import sweep_figures
+
+    return sweep_figures(records, directory)

@@ -1,0 +1,224 @@
+"""Type-1 PDC designs for the tracking robot: model, LMI synthesis, certificate, region, poles.
+
+This module joins the generic parts (`fuzzypdc.robot.tracking` for the 16-rule T-S model,
+`fuzzypdc.synthesis` for the LMIs, `fuzzypdc.ts.analysis` for poles and certified regions) into the
+object the study, the ``design`` command and the examples use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fuzzypdc._validation import as_array, check_keywords
+from fuzzypdc.robot.controllers.pdc import PDCController
+from fuzzypdc.robot.tracking import ERROR_BOX, check_box, robot_ts_model, scenario_certificate
+from fuzzypdc.synthesis import Design, synthesize
+from fuzzypdc.ts.analysis import PoleAnalysis, certified_region, closed_loop_poles
+from fuzzypdc.ts.model import TSModel
+
+__all__ = [
+    "RobotDesign",
+    "design_type1",
+    "DEFAULT_OBJECTIVE",
+    "design_entry",
+    "options_from_config",
+    "start_options_from_config",
+]
+
+#: The study's default type-1 objective (see the README): the guaranteed cost
+#: ``J = int e' Q e + u_B' R u_B dt`` from the scenario's ``e0``, minimised. A pure feasibility
+#: solution has arbitrary gains and ``max-decay`` drives them to infinity on this model; these
+#: diagonal weights came out best on ISE for path (a) in a small search over
+#: ``Q = diag(q, q, q_theta)``, ``R = r I`` (see the README for the numbers).
+DEFAULT_OBJECTIVE = {
+    "conditions": "tanaka-wang",
+    "objective": "guaranteed-cost",
+    "Q": np.diag([10.0, 10.0, 30.0]),
+    "R": 0.01 * np.eye(2),
+}
+
+_DESIGN_KEYWORDS = (
+    "conditions",
+    "objective",
+    "decay_rate",
+    "Q",
+    "R",
+    "input_bound",
+    "pole_region",
+    "region_box",
+    "margin",
+    "solver",
+    "fallback",
+    "max_decay_bounds",
+    "tol",
+    "diagnose",
+)
+
+
+@dataclass(frozen=True)
+class RobotDesign:
+    """A type-1 PDC design for the tracking robot and what it certifies.
+
+    Attributes
+    ----------
+    name : str
+    model : TSModel
+        The 16-rule T-S model of SPEC section 5 for the reference and error box.
+    design : Design
+        The synthesis result (gains, ``P``, solver status, independent certificate).
+    box : numpy.ndarray, shape (3,)  [m, m, rad]
+        The error box where the T-S model is exact.
+    e0 : numpy.ndarray, shape (3,)
+        The scenario's initial error.
+    """
+
+    name: str
+    model: TSModel
+    design: Design
+    box: np.ndarray
+    e0: np.ndarray
+
+    @property
+    def certified(self) -> bool:
+        """The LMIs were solved and passed the independent check."""
+        return self.design.certified
+
+    def controller(self, name: str | None = None) -> PDCController:
+        """The PDC controller of a certified design (refuses an uncertified one)."""
+        self.design.require()
+        return PDCController(self.model, self.design.F, name=name or self.name)
+
+    def poles(self) -> PoleAnalysis:
+        """Closed-loop poles of the local and pair loops."""
+        return closed_loop_poles(self.model, self.design.F)
+
+    def scenario(self):
+        """Whether the initial error lies in the certified level set (`ScenarioCertificate`)."""
+        return scenario_certificate(self.design.P, self.e0, box=self.box)
+
+    def entry(self) -> dict:
+        """The ``designs`` entry of ``results.json`` (DESIGN.md)."""
+        return design_entry(self)
+
+
+def design_type1(
+    reference, *, e0, box=ERROR_BOX, name: str = "type1", model=None, **options
+) -> RobotDesign:
+    """Design a type-1 PDC controller for ``reference`` (SPEC sections 5 and 6).
+
+    Parameters
+    ----------
+    reference : fuzzypdc.robot.paths.Reference
+    e0 : array_like, shape (3,)
+        The scenario's initial error ``(e_x, e_y, e_theta)`` [m, m, rad]; used by the
+        guaranteed-cost objective, input bounds and region constraints.
+    box : sequence of 3 floats  [m, m, rad]
+        The error box of the T-S region.
+    name : str
+    model : TSModel, optional
+        A ready model (for example on a path family's outer bounds); default: built from
+        ``reference`` and ``box``.
+    **options
+        Keyword options of `fuzzypdc.synthesis.synthesize`; default `DEFAULT_OBJECTIVE`.
+        ``region_box=True`` means "the error box itself": the certified level set must then
+        contain ``e0`` and lie inside the box.
+
+    Returns
+    -------
+    RobotDesign
+    """
+    check_keywords("design_type1", options, _DESIGN_KEYWORDS)
+    box = check_box(box)
+    e0 = as_array("e0", e0, ndim=1)
+    opts = dict(DEFAULT_OBJECTIVE) if not options else dict(options)
+    if opts.get("region_box") is True:
+        opts["region_box"] = box
+    if model is None:
+        model = robot_ts_model(reference, box=box)
+    needs_e0 = (
+        opts.get("objective") == "guaranteed-cost"
+        or opts.get("input_bound") is not None
+        or opts.get("region_box") is not None
+    )
+    if needs_e0:
+        opts["e0"] = e0
+    design = synthesize(model, **opts)
+    return RobotDesign(name=name, model=model, design=design, box=box, e0=e0)
+
+
+def design_entry(rd: RobotDesign) -> dict:
+    """JSON-friendly description of a robot design for ``results.json``."""
+    d = rd.design
+    entry = {
+        "certified": d.certified,
+        "condition": d.conditions,
+        "objective": d.options.objective,
+        "status": d.status,
+        "message": d.message,
+        "premise_names": list(rd.model.names),
+        "premise_bounds": [[float(lo), float(hi)] for lo, hi in zip(rd.model.low, rd.model.high)],
+        "n_rules": rd.model.n_rules,
+        "P": None if d.P is None else np.asarray(d.P).tolist(),
+        "F": None if d.F is None else np.asarray(d.F).tolist(),
+        "decay_rate": d.decay_rate,
+        "cost_bound": d.cost_bound,
+        "solver": d.solver,
+        "build_time": d.build_time,
+        "solve_time": d.solve_time,
+        "total_time": d.total_time,
+        "certificate": None if d.certificate is None else d.certificate.to_dict(),
+        "box": rd.box.tolist(),
+    }
+    if d.certified:
+        poles = rd.poles()
+        region = certified_region(d.P, rd.box)
+        sc = rd.scenario()
+        entry["poles"] = poles.summary()
+        entry["certified_region"] = {
+            "level": region.level,
+            "binding_state": region.binding,
+            "semi_axes": region.semi_axes().tolist(),
+        }
+        entry["certified_for_start"] = {
+            "certified": sc.certified,
+            "V0": sc.V0,
+            "level": region.level,
+            "message": sc.message,
+        }
+    return entry
+
+
+def options_from_config(cfg: dict) -> tuple[np.ndarray, dict]:
+    """Error box [m, m, rad] and `synthesize` options from a study's ``[type1]`` table."""
+    from fuzzypdc.errors import ConfigError
+
+    if len(cfg["box"]) != 3:
+        raise ConfigError(f"[type1] box = {cfg['box']!r}: expected [e_x m, e_y m, e_theta deg]")
+    box = np.array([cfg["box"][0], cfg["box"][1], np.deg2rad(cfg["box"][2])], dtype=float)
+    opts: dict = {"conditions": cfg["conditions"], "objective": cfg["objective"]}
+    if cfg["objective"] == "guaranteed-cost":
+        if len(cfg["Q"]) != 3 or len(cfg["R"]) != 2:
+            raise ConfigError(
+                f"[type1] Q = {cfg['Q']!r}, R = {cfg['R']!r}: expected 3 and 2 diagonal weights"
+            )
+        opts["Q"] = np.diag(np.asarray(cfg["Q"], dtype=float))
+        opts["R"] = np.diag(np.asarray(cfg["R"], dtype=float))
+    if cfg["decay_rate"] > 0:
+        if cfg["objective"] == "max-decay":
+            raise ConfigError("[type1] decay_rate: give 0 with objective = 'max-decay'")
+        opts["decay_rate"] = float(cfg["decay_rate"])
+    if cfg["input_bound"] > 0:
+        opts["input_bound"] = float(cfg["input_bound"])
+    return box, opts
+
+
+def start_options_from_config(cfg: dict) -> dict:
+    """`synthesize` options of the design certified for the start (``type1-certified``)."""
+    opts: dict = {"conditions": cfg["conditions"], "objective": "feasibility", "region_box": True}
+    if cfg["start_decay_rate"] > 0:
+        opts["decay_rate"] = float(cfg["start_decay_rate"])
+    if cfg["start_input_bound"] > 0:
+        opts["input_bound"] = float(cfg["start_input_bound"])
+    return opts

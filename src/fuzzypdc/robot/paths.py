@@ -1,0 +1,904 @@
+"""Reference paths: Bezier curves, time laws and the reference signals of SPEC section 2.
+
+A reference is a Bezier curve ``B(s)``, ``s in [0, 1]``, driven along by a time law ``s(t)``.
+From them come the signals the tracking controllers need (SPEC section 2)::
+
+    x_R, y_R = B(s)
+    theta_R  = atan2(B'_y, B'_x)                      (unwrapped along the path)
+    v_R      = |B'(s)| s_dot
+    kappa    = (B'_x B''_y - B'_y B''_x) / |B'|^3
+    omega_R  = kappa v_R
+
+where ``'`` is the derivative in ``s``. Curves with ``B'(s) = 0`` somewhere (a cusp) have no
+heading there and are refused with :class:`~fuzzypdc.errors.PathError`.
+
+References
+----------
+.. [1] G. Farin, *Curves and Surfaces for CAGD*, 5th ed., Morgan Kaufmann, 2002 (Bernstein form,
+   hodograph).
+.. [2] K. G. Shin and N. D. McKay, "Minimum-time control of robotic manipulators with geometric
+   path constraints", IEEE Trans. Automatic Control 30(6), 1985 (forward/backward pass).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from types import MappingProxyType
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from fuzzypdc._validation import as_array, check_finite, check_positive, check_shape
+from fuzzypdc.errors import InvalidInputError, PathError
+
+__all__ = [
+    "BezierCurve",
+    "EndPoses",
+    "TimeLaw",
+    "TimeProfile",
+    "TimeLawSample",
+    "FixedDuration",
+    "FastestTimeLaw",
+    "Reference",
+    "ReferenceSample",
+    "PAPER_PATHS",
+    "paper_path",
+]
+
+#: |B'| below this fraction of the hodograph's size counts as a cusp.
+_CUSP_RTOL = 1e-6
+#: Grid used to bracket minima of |B'|^2 and extremes of the reference signals.
+_SEARCH_GRID = 4001
+#: Bounded Brent refinement tolerance on the parameter s.
+_REFINE_XATOL = 1e-12
+#: At most this many grid minima are refined.
+_MAX_REFINE = 16
+#: Points of the dense unwrapped heading table.
+_THETA_TABLE = 4097
+#: Cells of the s grid on which the arc-length table is integrated (8-point Gauss per cell).
+_ARC_CELLS = 1024
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
+
+
+# --------------------------------------------------------------------------------------------
+# Bezier curve
+# --------------------------------------------------------------------------------------------
+
+
+class EndPoses(NamedTuple):
+    """End poses of a cubic Bezier curve (SPEC section 2); unpacks into ``from_end_poses``.
+
+    Attributes
+    ----------
+    start : ndarray, shape (2,)  [m]
+    theta_i : float  [rad]
+    d_i : float  [m]
+    end : ndarray, shape (2,)  [m]
+    theta_f : float  [rad]
+    d_f : float  [m]
+    """
+
+    start: np.ndarray
+    theta_i: float
+    d_i: float
+    end: np.ndarray
+    theta_f: float
+    d_f: float
+
+
+@dataclass(frozen=True, eq=False)
+class BezierCurve:
+    """A planar Bezier curve of any degree ``k >= 1`` in Bernstein form.
+
+    ``B(s) = sum_i C(k, i) s^i (1 - s)^(k - i) P_i``, ``s in [0, 1]``, see [1]_.
+
+    Parameters
+    ----------
+    control_points : array_like, shape (k + 1, 2)  [m]
+        Control points ``P_0 .. P_k``, finite. Stored as a read-only float array.
+
+    Raises
+    ------
+    PathError
+        If ``control_points`` has the wrong shape or non-finite entries. Regularity (no cusp)
+        is not checked here; call :meth:`check_regular` (``Reference`` does).
+
+    Examples
+    --------
+    >>> curve = BezierCurve([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]])
+    >>> curve.degree
+    2
+    >>> curve.evaluate(0.5)
+    array([1. , 0.5])
+    """
+
+    control_points: np.ndarray
+
+    def __post_init__(self) -> None:
+        try:
+            P = as_array("control_points", self.control_points, ndim=2)
+            check_shape("control_points", P, (None, 2))
+            check_finite("control_points", P)
+        except InvalidInputError as exc:
+            raise PathError(str(exc)) from None
+        if P.shape[0] < 2:
+            raise PathError(
+                f"control_points: expected shape (k + 1, 2) with degree k >= 1 but found "
+                f"{P.shape}; give at least two control points"
+            )
+        P = P.copy()
+        P.flags.writeable = False
+        object.__setattr__(self, "control_points", P)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, BezierCurve):
+            return NotImplemented
+        return np.array_equal(self.control_points, other.control_points)
+
+    def __hash__(self) -> int:
+        return hash(self.control_points.tobytes())
+
+    # -- construction -------------------------------------------------------------------
+
+    @classmethod
+    def from_end_poses(
+        cls,
+        start: Sequence[float] | np.ndarray,
+        theta_i: float,
+        d_i: float,
+        end: Sequence[float] | np.ndarray,
+        theta_f: float,
+        d_f: float,
+    ) -> BezierCurve:
+        """Build the cubic from its end poses (SPEC section 2).
+
+        ``P1 = P0 + d_i (cos theta_i, sin theta_i)``, ``P2 = P3 - d_f (cos theta_f, sin theta_f)``.
+
+        Parameters
+        ----------
+        start : array_like, shape (2,)  [m]
+            Start point ``P0``.
+        theta_i : float  [rad]
+            Heading at the start.
+        d_i : float  [m]
+            Start handle length, ``> 0``.
+        end : array_like, shape (2,)  [m]
+            End point ``P3``.
+        theta_f : float  [rad]
+            Heading at the end.
+        d_f : float  [m]
+            End handle length, ``> 0``.
+
+        Returns
+        -------
+        BezierCurve
+            The cubic with control points ``P0, P1, P2, P3``.
+        """
+        try:
+            P0 = check_finite("start", check_shape("start", as_array("start", start), (2,)))
+            P3 = check_finite("end", check_shape("end", as_array("end", end), (2,)))
+            th_i = float(check_finite("theta_i", as_array("theta_i", theta_i, ndim=0)))
+            th_f = float(check_finite("theta_f", as_array("theta_f", theta_f, ndim=0)))
+            di = check_positive("d_i", d_i)
+            df = check_positive("d_f", d_f)
+        except InvalidInputError as exc:
+            raise PathError(str(exc)) from None
+        P1 = P0 + di * np.array([math.cos(th_i), math.sin(th_i)])
+        P2 = P3 - df * np.array([math.cos(th_f), math.sin(th_f)])
+        return cls(np.stack([P0, P1, P2, P3]))
+
+    def end_poses(self) -> EndPoses:
+        """Return the end poses of a cubic, the inverse of :meth:`from_end_poses`.
+
+        Returns
+        -------
+        EndPoses
+            ``(start, theta_i, d_i, end, theta_f, d_f)``; angles in (-pi, pi] [rad].
+
+        Raises
+        ------
+        PathError
+            If the curve is not a cubic or a handle has zero length (the heading is undefined).
+        """
+        if self.degree != 3:
+            raise PathError(
+                f"end_poses: expected a cubic (4 control points) but found degree {self.degree}"
+            )
+        P0, P1, P2, P3 = self.control_points
+        h_i, h_f = P1 - P0, P3 - P2
+        d_i, d_f = float(np.hypot(*h_i)), float(np.hypot(*h_f))
+        if d_i == 0.0 or d_f == 0.0:
+            which = "P0 = P1" if d_i == 0.0 else "P2 = P3"
+            raise PathError(f"end_poses: {which}, so the end heading is undefined; separate them")
+        return EndPoses(
+            P0.copy(),
+            float(math.atan2(h_i[1], h_i[0])),
+            d_i,
+            P3.copy(),
+            float(math.atan2(h_f[1], h_f[0])),
+            d_f,
+        )
+
+    # -- evaluation ---------------------------------------------------------------------
+
+    @property
+    def degree(self) -> int:
+        """Degree ``k`` of the curve (number of control points minus one)."""
+        return self.control_points.shape[0] - 1
+
+    def evaluate(self, s: float | np.ndarray) -> np.ndarray:
+        """Point ``B(s)``.
+
+        Parameters
+        ----------
+        s : float or array_like, any shape
+            Curve parameter, normally in ``[0, 1]`` (outside it the polynomial is extrapolated).
+
+        Returns
+        -------
+        ndarray, shape s.shape + (2,)  [m]
+        """
+        return _bernstein(self.control_points, np.asarray(s, dtype=float))
+
+    def derivative(self, s: float | np.ndarray, order: int = 1) -> np.ndarray:
+        """Exact ``order``-th derivative ``d^r B / ds^r`` through the hodograph.
+
+        Parameters
+        ----------
+        s : float or array_like, any shape
+            Curve parameter.
+        order : int, optional
+            Derivative order ``r >= 0``; ``r > degree`` gives zeros.
+
+        Returns
+        -------
+        ndarray, shape s.shape + (2,)  [m]
+        """
+        if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 0:
+            raise InvalidInputError(f"order: expected an integer >= 0 but found {order!r}")
+        s = np.asarray(s, dtype=float)
+        if order > self.degree:
+            return np.zeros(s.shape + (2,))
+        return _bernstein(self.hodograph_points(order), s)
+
+    def hodograph_points(self, order: int = 1) -> np.ndarray:
+        """Control points of the ``order``-th derivative curve.
+
+        ``k! / (k - r)! * Delta^r P_i`` (forward differences), see [1]_.
+
+        Returns
+        -------
+        ndarray, shape (k + 1 - order, 2)
+        """
+        k = self.degree
+        if order > k:
+            return np.zeros((1, 2))
+        return math.perm(k, order) * np.diff(self.control_points, n=order, axis=0)
+
+    def arc_length(self, *, n: int = 16, cells: int = 64) -> float:
+        """Length ``int_0^1 |B'(s)| ds`` by composite Gauss-Legendre quadrature.
+
+        Parameters
+        ----------
+        n : int, optional
+            Gauss-Legendre points per cell.
+        cells : int, optional
+            Number of equal cells of ``[0, 1]``.
+
+        Returns
+        -------
+        float  [m]
+        """
+        x, w = np.polynomial.legendre.leggauss(int(n))
+        edges = np.linspace(0.0, 1.0, int(cells) + 1)
+        half = 0.5 * np.diff(edges)
+        s = (edges[:-1] + half)[:, None] + half[:, None] * x[None, :]
+        speed = np.linalg.norm(self.derivative(s), axis=-1)
+        return float(np.sum(half[:, None] * w[None, :] * speed))
+
+    def curvature(self, s: float | np.ndarray) -> np.ndarray:
+        """Signed curvature ``kappa = (B'_x B''_y - B'_y B''_x) / |B'|^3``  [1/m].
+
+        Returns
+        -------
+        ndarray, shape s.shape
+        """
+        d1, d2 = self.derivative(s, 1), self.derivative(s, 2)
+        return _cross(d1, d2) / np.linalg.norm(d1, axis=-1) ** 3
+
+    def check_regular(self) -> None:
+        """Refuse a curve with ``B'(s) = 0`` for some ``s in [0, 1]`` (a cusp).
+
+        ``|B'|^2`` is minimised on a dense grid, each local minimum refined by bounded Brent
+        search. A minimum below ``1e-6`` times the size of the hodograph (its largest control
+        point) counts as zero.
+
+        Raises
+        ------
+        PathError
+            Naming the parameter ``s`` of the cusp and the control points to move.
+        """
+        Q = self.hodograph_points(1)
+        scale = float(np.max(np.hypot(Q[:, 0], Q[:, 1])))
+        if scale == 0.0:
+            raise PathError(
+                "control_points: all control points coincide, so the path is a single point; "
+                "give distinct control points"
+            )
+
+        def speed2(s: float | np.ndarray) -> np.ndarray:
+            d = _bernstein(Q, np.asarray(s, dtype=float))
+            return np.sum(d * d, axis=-1)
+
+        s_min, f_min = _global_extreme(speed2, minimise=True)
+        speed = math.sqrt(max(f_min, 0.0))
+        if speed <= _CUSP_RTOL * scale:
+            raise PathError(
+                f"control_points: B'(s) = 0 at s={s_min:.6g} (|B'| = {speed:.3g} m against a "
+                f"hodograph size of {scale:.3g} m), so the heading theta_R is undefined there "
+                f"(a cusp); {self._cusp_hint(s_min)}"
+            )
+
+    def _cusp_hint(self, s: float) -> str:
+        P = self.control_points
+        k = self.degree
+        tol = _CUSP_RTOL * float(np.max(np.ptp(P, axis=0)) or 1.0)
+        pairs = [f"P{i} = P{i + 1}" for i in range(k) if np.all(np.abs(P[i + 1] - P[i]) <= tol)]
+        if pairs:
+            return f"coincident control points {', '.join(pairs)}: move them apart"
+        # The hodograph term k (P_{j+1} - P_j) with the largest Bernstein weight at s.
+        j = int(np.argmax(_bernstein_basis(k - 1, np.asarray(s))))
+        return f"move P{j} or P{j + 1} (they dominate B'(s) there) or lengthen the handles"
+
+
+# --------------------------------------------------------------------------------------------
+# Time laws
+# --------------------------------------------------------------------------------------------
+
+
+class TimeLawSample(NamedTuple):
+    """Curve parameter and its time derivatives, each of shape ``t.shape``.
+
+    Attributes
+    ----------
+    s : ndarray  [-]
+    s_dot : ndarray  [1/s]
+    s_ddot : ndarray  [1/s^2]
+    """
+
+    s: np.ndarray
+    s_dot: np.ndarray
+    s_ddot: np.ndarray
+
+
+class TimeProfile(ABC):
+    """A time law bound to one curve.
+
+    Contract:
+
+    1. ``duration`` is finite and ``> 0`` [s]; ``s(0) = 0`` and ``s(duration) = 1``.
+    2. ``evaluate(t)`` is vectorised over any shape of ``t`` and returns :class:`TimeLawSample`.
+    3. ``t`` outside ``[0, duration]`` holds the end point: ``s = 0`` before the start and
+       ``s = 1`` after the end, with ``s_dot = s_ddot = 0`` there (so ``v_R = omega_R = 0``).
+    """
+
+    @property
+    @abstractmethod
+    def duration(self) -> float:
+        """Time to run the whole path [s]."""
+
+    @abstractmethod
+    def evaluate(self, t: np.ndarray) -> TimeLawSample:
+        """``s(t), s_dot(t), s_ddot(t)`` for ``t`` of any shape [s]."""
+
+
+class TimeLaw(ABC):
+    """How a reference runs along a curve in time.
+
+    A subclass implements ``bind(curve) -> TimeProfile``; the profile does the work for that
+    curve (see :class:`TimeProfile` for its contract).
+    """
+
+    @abstractmethod
+    def bind(self, curve: BezierCurve) -> TimeProfile:
+        """Return the time profile of this law on ``curve``."""
+
+
+@dataclass(frozen=True)
+class FixedDuration(TimeLaw):
+    """The paper's time law ``s = t / T`` (SPEC section 2, ``T = 1 s`` there).
+
+    Parameters
+    ----------
+    duration : float, optional  [s]
+        ``T > 0``. After ``T`` the reference holds its final pose with ``v_R = omega_R = 0``
+        (and before 0 its start pose), see :class:`TimeProfile`.
+    """
+
+    duration: float = 1.0
+
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "duration", check_positive("duration", self.duration))
+        except InvalidInputError as exc:
+            raise PathError(str(exc)) from None
+
+    def bind(self, curve: BezierCurve) -> TimeProfile:
+        return _ConstantRateProfile(self.duration)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FastestTimeLaw(TimeLaw):
+    """The fastest time law within speed, turn-rate and acceleration limits.
+
+    The curve is parameterised by arc length ``sigma in [0, L]`` on ``n_grid`` equal steps
+    ``ds``. At each node the speed limit is ``v <= min(v_max, omega_max / |kappa|)``; a forward
+    pass ``v_{k+1}^2 <= v_k^2 + 2 a_max ds`` and a backward pass ``v_k^2 <= v_{k+1}^2 + 2 a_max
+    ds`` then give the largest admissible speed profile ``v(sigma)`` [2]_. Within each step the
+    tangential acceleration is constant, so the time of a step is exactly
+    ``dt = 2 ds / (v_k + v_{k+1})`` and ``v_R(t)`` is piecewise linear in time. The profile is the
+    discrete form of the paper's integral ``t = int_0^1 |B'(eta)| / v(eta) d eta`` (SPEC
+    section 2) with ``v`` the speed as a function of the curve parameter.
+
+    Guarantees, with ``ds = L / (n_grid - 1)``:
+
+    - ``v_R <= v_max`` everywhere and ``|dv_R/dt| <= a_max`` everywhere (exact up to rounding);
+    - ``|omega_R| <= omega_max`` exactly at the nodes; between nodes ``kappa`` varies, so the
+      excess is at most ``ds * max|d kappa / d sigma| * v`` (about ``1e-3`` relative for the
+      paper's paths and ``n_grid = 4001``).
+
+    ``a_max`` limits the tangential acceleration only, not the centripetal ``kappa v^2`` nor
+    ``d omega_R / dt``. After the end the reference holds the final pose with
+    ``v_R = omega_R = 0``.
+
+    Parameters
+    ----------
+    v_max : float  [m/s]
+        Speed limit, ``> 0``.
+    omega_max : float  [rad/s]
+        Turn-rate limit, ``> 0``.
+    a_max : float  [m/s^2]
+        Tangential acceleration limit, ``> 0``.
+    v_start, v_end : float, optional  [m/s]
+        Speed at the start and at the end, ``>= 0``.
+    n_grid : int, optional
+        Number of arc-length nodes, ``>= 3``.
+
+    Raises
+    ------
+    PathError
+        If a limit is not positive, or (on :meth:`bind`) ``v_start`` / ``v_end`` cannot be met.
+    """
+
+    v_max: float
+    omega_max: float
+    a_max: float
+    v_start: float = 0.0
+    v_end: float = 0.0
+    n_grid: int = 4001
+
+    def __post_init__(self) -> None:
+        try:
+            for name in ("v_max", "omega_max", "a_max"):
+                object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+            for name in ("v_start", "v_end"):
+                value = check_positive(name, getattr(self, name), allow_zero=True)
+                object.__setattr__(self, name, value)
+        except InvalidInputError as exc:
+            raise PathError(str(exc)) from None
+        n = self.n_grid
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 3:
+            raise PathError(f"n_grid: expected an integer >= 3 but found {n!r}")
+        object.__setattr__(self, "n_grid", int(n))
+
+    def bind(self, curve: BezierCurve) -> TimeProfile:
+        return _ArcLengthProfile(curve, self)
+
+
+class _ConstantRateProfile(TimeProfile):
+    def __init__(self, duration: float) -> None:
+        self._T = duration
+
+    @property
+    def duration(self) -> float:
+        return self._T
+
+    def evaluate(self, t: np.ndarray) -> TimeLawSample:
+        t = np.asarray(t, dtype=float)
+        moving = (t >= 0.0) & (t <= self._T)
+        s = np.clip(t / self._T, 0.0, 1.0)
+        s_dot = np.where(moving, 1.0 / self._T, 0.0)
+        return TimeLawSample(s, s_dot, np.zeros_like(s))
+
+
+class _ArcLengthTable:
+    """Cumulative arc length ``L(s)`` and its exact inverse ``s(sigma)`` by Newton steps."""
+
+    def __init__(self, curve: BezierCurve, cells: int = _ARC_CELLS) -> None:
+        self.curve = curve
+        self.edges = np.linspace(0.0, 1.0, cells + 1)
+        pieces = self._integral(self.edges[:-1], self.edges[1:])
+        self.L = np.concatenate([[0.0], np.cumsum(pieces)])
+        self.length = float(self.L[-1])
+
+    def _speed(self, s: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(self.curve.derivative(s), axis=-1)
+
+    def _integral(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        half = 0.5 * (b - a)
+        nodes = (a + half)[..., None] + half[..., None] * _GAUSS_NODES
+        return np.sum(half[..., None] * _GAUSS_WEIGHTS * self._speed(nodes), axis=-1)
+
+    def length_at(self, s: np.ndarray) -> np.ndarray:
+        j = np.clip(np.searchsorted(self.edges, s, side="right") - 1, 0, len(self.edges) - 2)
+        return self.L[j] + self._integral(self.edges[j], s)
+
+    def invert(self, sigma: np.ndarray) -> np.ndarray:
+        sigma = np.clip(sigma, 0.0, self.length)
+        s = np.interp(sigma, self.L, self.edges)
+        for _ in range(4):
+            s = np.clip(s - (self.length_at(s) - sigma) / self._speed(s), 0.0, 1.0)
+        return s
+
+
+class _ArcLengthProfile(TimeProfile):
+    def __init__(self, curve: BezierCurve, law: FastestTimeLaw) -> None:
+        self.curve = curve
+        self.table = _ArcLengthTable(curve)
+        n = law.n_grid
+        self.sigma = np.linspace(0.0, self.table.length, n)
+        self.ds = self.sigma[1] - self.sigma[0]
+        self.s_nodes = self.table.invert(self.sigma)
+        self.s_nodes[0], self.s_nodes[-1] = 0.0, 1.0
+        kappa = curve.curvature(self.s_nodes)
+        with np.errstate(divide="ignore"):
+            v_lim = np.minimum(law.v_max, law.omega_max / np.abs(kappa))
+        self.v_lim = v_lim
+        self.v = _forward_backward(v_lim, law.v_start, law.v_end, law.a_max, self.ds)
+        for name, want, got in (
+            ("v_start", law.v_start, self.v[0]),
+            ("v_end", law.v_end, self.v[-1]),
+        ):
+            if got < want * (1 - 1e-12):
+                raise PathError(
+                    f"{name}: expected a speed the path allows but {want:.6g} m/s cannot be "
+                    f"met (at most {got:.6g} m/s within v_max, omega_max and a_max over a "
+                    f"length of {self.table.length:.6g} m); lower it or raise a_max"
+                )
+        self.a = (self.v[1:] ** 2 - self.v[:-1] ** 2) / (2.0 * self.ds)
+        dt = 2.0 * self.ds / (self.v[:-1] + self.v[1:])
+        self.t_nodes = np.concatenate([[0.0], np.cumsum(dt)])
+
+    @property
+    def duration(self) -> float:
+        return float(self.t_nodes[-1])
+
+    def evaluate(self, t: np.ndarray) -> TimeLawSample:
+        t = np.asarray(t, dtype=float)
+        k = np.clip(np.searchsorted(self.t_nodes, t, side="right") - 1, 0, len(self.a) - 1)
+        tau = np.clip(t, 0.0, self.duration) - self.t_nodes[k]
+        v = self.v[k] + self.a[k] * tau
+        sigma = self.sigma[k] + self.v[k] * tau + 0.5 * self.a[k] * tau**2
+        s = self.table.invert(sigma)
+        d1, d2 = self.curve.derivative(s, 1), self.curve.derivative(s, 2)
+        speed = np.linalg.norm(d1, axis=-1)
+        s_dot = v / speed
+        # v = |B'| s_dot  =>  a = (B'.B''/|B'|) s_dot^2 + |B'| s_ddot
+        s_ddot = (self.a[k] - np.sum(d1 * d2, axis=-1) / speed * s_dot**2) / speed
+        moving = (t >= 0.0) & (t <= self.duration)
+        s = np.where(t > self.duration, 1.0, np.where(t < 0.0, 0.0, s))
+        return TimeLawSample(s, np.where(moving, s_dot, 0.0), np.where(moving, s_ddot, 0.0))
+
+
+def _forward_backward(
+    v_lim: np.ndarray, v_start: float, v_end: float, a_max: float, ds: float
+) -> np.ndarray:
+    v = np.array(v_lim, dtype=float)
+    v[0] = min(v[0], v_start)
+    v[-1] = min(v[-1], v_end)
+    step = 2.0 * a_max * ds
+    for k in range(len(v) - 1):
+        v[k + 1] = min(v[k + 1], math.sqrt(v[k] ** 2 + step))
+    for k in range(len(v) - 2, -1, -1):
+        v[k] = min(v[k], math.sqrt(v[k + 1] ** 2 + step))
+    return v
+
+
+# --------------------------------------------------------------------------------------------
+# Reference signals
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceSample:
+    """Reference signals at sample times (SPEC section 2).
+
+    Every field has the shape of ``t`` for one path; :meth:`stack` puts ``N`` paths on a
+    trailing axis, giving ``t.shape + (N,)``.
+
+    Attributes
+    ----------
+    t : ndarray  [s]
+    s : ndarray  [-]
+        Curve parameter.
+    x_R, y_R : ndarray  [m]
+    theta_R : ndarray  [rad]
+        Heading, unwrapped along the path.
+    v_R : ndarray  [m/s]
+    omega_R : ndarray  [rad/s]
+    kappa : ndarray  [1/m]
+        Signed curvature of the path at ``s`` (kept after the end, where ``v_R = 0``).
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    x_R: np.ndarray
+    y_R: np.ndarray
+    theta_R: np.ndarray
+    v_R: np.ndarray
+    omega_R: np.ndarray
+    kappa: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Shape of every field."""
+        return np.shape(self.t)
+
+    def pose(self) -> np.ndarray:
+        """Reference pose ``q_R = (x_R, y_R, theta_R)``.
+
+        Returns
+        -------
+        ndarray, shape self.shape + (3,)
+        """
+        return np.stack([self.x_R, self.y_R, self.theta_R], axis=-1)
+
+    def take(self, index: int | slice | np.ndarray) -> ReferenceSample:
+        """Select along the leading (time) axis, e.g. one stage of a simulation."""
+        return ReferenceSample(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+
+    __getitem__ = take
+
+    @staticmethod
+    def stack(samples: Sequence[ReferenceSample]) -> ReferenceSample:
+        """Put samples of ``N`` paths (same ``t`` shape) on a trailing axis."""
+        return ReferenceSample(
+            **{
+                f.name: np.stack([getattr(r, f.name) for r in samples], axis=-1)
+                for f in fields(ReferenceSample)
+            }
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Reference:
+    """A reference trajectory: a regular curve and a time law (SPEC section 2).
+
+    Parameters
+    ----------
+    curve : BezierCurve
+        The path; checked with :meth:`BezierCurve.check_regular` here.
+    time_law : TimeLaw, optional
+        Defaults to the paper's ``FixedDuration(1.0)``.
+
+    Raises
+    ------
+    PathError
+        If the curve has a cusp or the time law cannot be met.
+    """
+
+    curve: BezierCurve
+    time_law: TimeLaw = FixedDuration(1.0)
+    _profile: TimeProfile = field(init=False, repr=False)
+    _s_table: np.ndarray = field(init=False, repr=False)
+    _theta_table: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.curve, BezierCurve):
+            raise PathError(f"curve: expected a BezierCurve but found {type(self.curve).__name__}")
+        if not isinstance(self.time_law, TimeLaw):
+            raise PathError(
+                f"time_law: expected a TimeLaw (FixedDuration or FastestTimeLaw) but found "
+                f"{type(self.time_law).__name__}"
+            )
+        self.curve.check_regular()
+        s_tab = np.linspace(0.0, 1.0, _THETA_TABLE)
+        d1 = self.curve.derivative(s_tab)
+        object.__setattr__(self, "_s_table", s_tab)
+        object.__setattr__(self, "_theta_table", np.unwrap(np.arctan2(d1[:, 1], d1[:, 0])))
+        object.__setattr__(self, "_profile", self.time_law.bind(self.curve))
+
+    @property
+    def duration(self) -> float:
+        """Time to run the path [s]."""
+        return self._profile.duration
+
+    @property
+    def length(self) -> float:
+        """Arc length of the path [m]."""
+        return self.curve.arc_length()
+
+    def heading(self, s: float | np.ndarray) -> np.ndarray:
+        """Unwrapped heading ``theta_R(s)`` [rad], continuous from ``theta_R(0)`` in (-pi, pi]."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+        d1 = self.curve.derivative(s)
+        raw = np.arctan2(d1[..., 1], d1[..., 0])
+        j = np.rint(s * (_THETA_TABLE - 1)).astype(int)
+        return raw + 2.0 * np.pi * np.rint((self._theta_table[j] - raw) / (2.0 * np.pi))
+
+    def sample(self, t: float | np.ndarray) -> ReferenceSample:
+        """Reference signals at times ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (K,) or any shape  [s]
+            Outside ``[0, duration]`` the reference holds its start or end pose with
+            ``v_R = omega_R = 0``.
+
+        Returns
+        -------
+        ReferenceSample
+            Fields of shape ``t.shape``.
+        """
+        try:
+            t = check_finite("t", as_array("t", t))
+        except InvalidInputError as exc:
+            raise PathError(str(exc)) from None
+        s, s_dot, _ = self._profile.evaluate(t)
+        xy = self.curve.evaluate(s)
+        d1, d2 = self.curve.derivative(s, 1), self.curve.derivative(s, 2)
+        speed = np.linalg.norm(d1, axis=-1)
+        kappa = _cross(d1, d2) / speed**3
+        v_R = speed * s_dot
+        return ReferenceSample(
+            t=t,
+            s=s,
+            x_R=xy[..., 0],
+            y_R=xy[..., 1],
+            theta_R=self.heading(s),
+            v_R=v_R,
+            omega_R=kappa * v_R,
+            kappa=kappa,
+        )
+
+    def premise_grid(self, n: int) -> ReferenceSample:
+        """Reference sampled at ``n`` equally spaced times over ``[0, duration]``."""
+        return self.sample(np.linspace(0.0, self.duration, int(n)))
+
+    def summary(self) -> dict[str, float]:
+        """Extremes of ``v_R`` and ``omega_R`` over ``[0, duration]``, as python floats.
+
+        For ``FixedDuration`` the extremes are exact: dense grid, then bounded Brent refinement
+        in ``s`` to about ``1e-12``. For ``FastestTimeLaw`` they are read from the arc-length
+        table (``v_R`` is piecewise linear in time, so its extremes are at the nodes).
+
+        Returns
+        -------
+        dict
+            ``v_R_min, v_R_max [m/s], omega_R_min, omega_R_max [rad/s], duration [s],
+            length [m]``.
+        """
+        prof = self._profile
+        if isinstance(prof, _ConstantRateProfile):
+            T = prof.duration
+
+            def v_of_s(s):
+                return np.linalg.norm(self.curve.derivative(s), axis=-1) / T
+
+            def omega_of_s(s):
+                d1, d2 = self.curve.derivative(s, 1), self.curve.derivative(s, 2)
+                return _cross(d1, d2) / np.sum(d1 * d1, axis=-1) / T
+
+            v_min = _global_extreme(v_of_s, minimise=True)[1]
+            v_max = _global_extreme(v_of_s, minimise=False)[1]
+            w_min = _global_extreme(omega_of_s, minimise=True)[1]
+            w_max = _global_extreme(omega_of_s, minimise=False)[1]
+        else:
+            ref = self.sample(getattr(prof, "t_nodes", np.linspace(0, prof.duration, 20001)))
+            v_min, v_max = ref.v_R.min(), ref.v_R.max()
+            w_min, w_max = ref.omega_R.min(), ref.omega_R.max()
+        return {
+            "v_R_min": float(v_min),
+            "v_R_max": float(v_max),
+            "omega_R_min": float(w_min),
+            "omega_R_max": float(w_max),
+            "duration": float(self.duration),
+            "length": float(self.length),
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# The paper's paths
+# --------------------------------------------------------------------------------------------
+
+_P0, _P3 = (0.4, 0.7), (1.5, 0.7)
+
+#: The paper's paths (a)-(d). All share ``P0 = (0.4, 0.7)`` and ``P3 = (1.5, 0.7)`` [m].
+#:
+#: - ``'a'``: the paper's path, ``theta_i = theta_f = -90 deg``, ``d_i = d_f = 1``:
+#:   ``P1 = (0.4, -0.3)``, ``P2 = (1.5, 1.7)``, an S-bend (SPEC section 2).
+#: - ``'b'``: a wide arc (a U-turn), ``P1 = (0.4, 1.7)``, ``P2 = (1.5, 1.7)``: heading +90 deg
+#:   to -90 deg, one turn of pi without inflection.
+#: - ``'c'``: a gentle curve, ``P1 = (0.8, 0.9)``, ``P2 = (1.1, 0.9)``: headings about +-27 deg,
+#:   low curvature, near the straight chord.
+#: - ``'d'``: the mirrored S-bend with half-length handles, ``P1 = (0.4, 1.2)``,
+#:   ``P2 = (1.5, 0.2)`` (``theta_i = theta_f = +90 deg``, ``d_i = d_f = 0.5``): how the handle
+#:   length moves the speed and turn-rate peaks against (a).
+#:
+#: The paper does not give the control points of (b)-(d); this set is this project's choice.
+PAPER_PATHS: Mapping[str, BezierCurve] = MappingProxyType(
+    {
+        "a": BezierCurve([_P0, (0.4, -0.3), (1.5, 1.7), _P3]),
+        "b": BezierCurve([_P0, (0.4, 1.7), (1.5, 1.7), _P3]),
+        "c": BezierCurve([_P0, (0.8, 0.9), (1.1, 0.9), _P3]),
+        "d": BezierCurve([_P0, (0.4, 1.2), (1.5, 0.2), _P3]),
+    }
+)
+
+
+def paper_path(label: str) -> BezierCurve:
+    """The paper's path ``'a'``..``'d'`` as a cubic (see :data:`PAPER_PATHS` for the choice).
+
+    Parameters
+    ----------
+    label : {'a', 'b', 'c', 'd'}
+
+    Returns
+    -------
+    BezierCurve
+    """
+    try:
+        return PAPER_PATHS[str(label).lower()]
+    except KeyError:
+        raise PathError(
+            f"label: expected one of {', '.join(map(repr, PAPER_PATHS))} but found {label!r}"
+        ) from None
+
+
+# --------------------------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _bernstein_basis(k: int, s: np.ndarray) -> np.ndarray:
+    """Bernstein polynomials ``C(k, i) s^i (1 - s)^(k - i)``, shape ``s.shape + (k + 1,)``."""
+    i = np.arange(k + 1)
+    binom = np.array([math.comb(k, j) for j in i], dtype=float)
+    s = s[..., None]
+    return binom * s**i * (1.0 - s) ** (k - i)
+
+
+def _bernstein(P: np.ndarray, s: np.ndarray) -> np.ndarray:
+    return _bernstein_basis(P.shape[0] - 1, s) @ P
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _global_extreme(
+    f: Callable[[np.ndarray], np.ndarray], *, minimise: bool
+) -> tuple[float, float]:
+    """Global extreme of a smooth ``f`` on ``[0, 1]``: dense grid, then bounded Brent."""
+    sign = 1.0 if minimise else -1.0
+    grid = np.linspace(0.0, 1.0, _SEARCH_GRID)
+    values = sign * f(grid)
+    # Every interior local minimum of the grid is refined, as is each end point.
+    interior = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:])) + 1
+    # A flat stretch makes every point a grid minimum; refining the best few is enough.
+    interior = interior[np.argsort(values[interior])[:_MAX_REFINE]]
+    best_s, best_f = (0.0, values[0]) if values[0] <= values[-1] else (1.0, values[-1])
+    for i in interior:
+        res = minimize_scalar(
+            lambda x: float(sign * f(np.asarray(x))),
+            bounds=(grid[i - 1], grid[i + 1]),
+            method="bounded",
+            options={"xatol": _REFINE_XATOL},
+        )
+        if res.fun < best_f:
+            best_s, best_f = float(res.x), float(res.fun)
+    return best_s, sign * best_f

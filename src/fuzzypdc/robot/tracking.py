@@ -1,0 +1,712 @@
+"""The robot's tracking-error T-S model: premises, their bounds from the reference, 16 rules.
+
+With the feedforward ``u_F = (v_R cos e_theta, omega_R)`` the error dynamics are exactly
+``e' = A(z) e + B(z) u_B`` (SPEC section 3) with
+
+    ``A(z) = [[0, z_1, 0], [-z_1, 0, z_2], [0, 0, 0]]``,
+    ``B(z) = [[-1, z_3], [0, -z_4], [0, -1]]``,
+
+and premises ``z_1 = omega_R``, ``z_2 = v_R sinc(e_theta)``, ``z_3 = e_y``, ``z_4 = e_x``.
+Both matrices are affine in ``z``, so the sector-nonlinearity model of `fuzzypdc.ts.model` with
+bounds taken from the reference and from an error box is exact inside them (SPEC section 5).
+Rule ``i`` takes ``z_1`` at its high bound when bit 3 of ``i`` is set, ..., ``z_4`` when bit 0 is.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import cvxpy as cp
+import numpy as np
+
+from fuzzypdc._validation import as_array, check_finite, check_keywords, check_positive, check_shape
+from fuzzypdc.errors import CertificationError, InvalidInputError
+from fuzzypdc.robot.kinematics import sinc
+from fuzzypdc.ts.analysis import CertifiedRegion, certified_region
+from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel
+from fuzzypdc.ts.model import PremiseVariable, TSModel
+
+__all__ = [
+    "ERROR_BOX",
+    "robot_it2_model",
+    "robot_it2_model_from_ranges",
+    "PREMISE_NAMES",
+    "check_box",
+    "premise_bounds",
+    "premises_from_ranges",
+    "premises",
+    "robot_ts_model",
+    "robot_ts_model_from_premises",
+    "robot_coefficients",
+    "ScenarioCertificate",
+    "scenario_certificate",
+    "SelectedPremises",
+    "reduced_robot_model",
+    "ReducedDesign",
+    "robust_reduced_design",
+    "reduced_certificate",
+]
+
+#: The paper's operating region ``|e_x|, |e_y| <= 0.2 m``, ``|e_theta| <= pi/2 rad``.
+ERROR_BOX = (0.2, 0.2, np.pi / 2)
+#: Names of the four premises, in rule-bit order (``z_1`` most significant).
+PREMISE_NAMES = ("omega_R", "v_R sinc(e_theta)", "e_y", "e_x")
+
+# A degenerate premise range (a straight path has omega_R = 0 everywhere) is widened by this
+# much, relative to max(1, |value|), so that the two sector sets stay defined; the model is
+# exact on the widened range as well.
+_DEGENERATE_PAD = 1e-6
+
+
+def check_box(box) -> np.ndarray:
+    """Validate an error box ``(b_x [m], b_y [m], b_theta [rad])`` with ``0 < b_theta <= pi``."""
+    box = check_finite("box", as_array("box", box, ndim=1))
+    if box.shape != (3,):
+        raise InvalidInputError(
+            f"box: expected shape (3,) = (|e_x| max [m], |e_y| max [m], |e_theta| max [rad]) "
+            f"but found {tuple(box.shape)}"
+        )
+    for name, b in zip(("box[0] (e_x)", "box[1] (e_y)", "box[2] (e_theta)"), box):
+        check_positive(name, b)
+    if box[2] > np.pi:
+        raise InvalidInputError(
+            f"box[2] (e_theta): expected at most pi rad (sinc must stay >= 0) but found {box[2]!r}"
+        )
+    return box
+
+
+def premise_bounds(reference, *, box=ERROR_BOX, n: int = 2001) -> tuple[PremiseVariable, ...]:
+    """Bounds of the four premises for a reference and an error box (SPEC section 5).
+
+    ``z_1 = omega_R`` in ``[min omega_R, max omega_R]`` over the path; ``z_2 = v_R sinc(e_theta)``
+    over ``v_R in [min v_R, max v_R]`` and ``sinc(e_theta) in [sinc(b_theta), 1]`` (for a forward
+    path ``[min v_R * sinc(b_theta), max v_R]``); ``z_3 = e_y in [-b_y, b_y]``,
+    ``z_4 = e_x in [-b_x, b_x]``.
+
+    Parameters
+    ----------
+    reference : fuzzypdc.robot.paths.Reference
+        Path and time law.  The extremes are those of ``reference.summary()`` joined with the
+        values sampled on ``n`` equally spaced times over ``[0, duration]``.
+    box : sequence of 3 floats  [m, m, rad]
+        Error box ``(b_x, b_y, b_theta)``, ``0 < b_theta <= pi``.
+    n : int
+        Number of sample times used to cross-check the summary's extremes.
+
+    Returns
+    -------
+    tuple of 4 PremiseVariable
+        In the order of `PREMISE_NAMES`.
+    """
+    box = check_box(box)
+    n = int(n)
+    if n < 2:
+        raise InvalidInputError(f"n: expected an integer >= 2 but found {n!r}")
+    s = reference.summary()
+    t = np.linspace(0.0, float(reference.duration), n)
+    ref = reference.sample(t)
+    v = np.asarray(ref.v_R, dtype=float)
+    w = np.asarray(ref.omega_R, dtype=float)
+    v_lo = min(float(s["v_R_min"]), float(v.min()))
+    v_hi = max(float(s["v_R_max"]), float(v.max()))
+    w_lo = min(float(s["omega_R_min"]), float(w.min()))
+    w_hi = max(float(s["omega_R_max"]), float(w.max()))
+    return premises_from_ranges(v_R=(v_lo, v_hi), omega_R=(w_lo, w_hi), box=box)
+
+
+def premises_from_ranges(*, v_R, omega_R, box=ERROR_BOX) -> tuple[PremiseVariable, ...]:
+    """The four premises from ranges of ``v_R`` [m/s] and ``omega_R`` [rad/s] and a box.
+
+    Parameters
+    ----------
+    v_R, omega_R : (float, float)
+        ``(min, max)`` over the reference (or a family of references).
+    box : sequence of 3 floats  [m, m, rad]
+
+    Returns
+    -------
+    tuple of 4 PremiseVariable
+    """
+    box = check_box(box)
+    v_lo, v_hi = (float(x) for x in v_R)
+    w_lo, w_hi = (float(x) for x in omega_R)
+    for name, lo, hi in (("v_R", v_lo, v_hi), ("omega_R", w_lo, w_hi)):
+        if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+            raise InvalidInputError(
+                f"{name}: expected a finite range (min, max) with min <= max but found ({lo}, {hi})"
+            )
+    s_lo = float(sinc(box[2]))
+    corners = [v_lo * s_lo, v_lo, v_hi * s_lo, v_hi]
+    z2 = (min(corners), max(corners))
+    return (
+        PremiseVariable(PREMISE_NAMES[0], *_pad(w_lo, w_hi)),
+        PremiseVariable(PREMISE_NAMES[1], *_pad(*z2)),
+        PremiseVariable(PREMISE_NAMES[2], -box[1], box[1]),
+        PremiseVariable(PREMISE_NAMES[3], -box[0], box[0]),
+    )
+
+
+def premises(e, ref) -> np.ndarray:
+    """Premise values ``z = (omega_R, v_R sinc(e_theta), e_y, e_x)``.
+
+    Parameters
+    ----------
+    e : array_like, shape (3,) or (N, 3) (any leading shape)
+        Tracking errors ``(e_x, e_y, e_theta)`` [m, m, rad].
+    ref : fuzzypdc.robot.paths.ReferenceSample
+        Anything with ``v_R`` [m/s] and ``omega_R`` [rad/s] broadcasting to ``e[..., 0]``.
+
+    Returns
+    -------
+    z : numpy.ndarray, shape (4,) or (N, 4)
+    """
+    e = np.asarray(e, dtype=float)
+    if e.ndim == 0 or e.shape[-1] != 3:
+        raise InvalidInputError(
+            f"e: expected shape (..., 3) = (e_x, e_y, e_theta) but found {tuple(e.shape)}"
+        )
+    v_R = np.asarray(ref.v_R, dtype=float)
+    omega_R = np.asarray(ref.omega_R, dtype=float)
+    shape = np.broadcast_shapes(e.shape[:-1], v_R.shape, omega_R.shape)
+    z = np.empty(shape + (4,))
+    z[..., 0] = omega_R
+    z[..., 1] = v_R * sinc(e[..., 2])
+    z[..., 2] = e[..., 1]
+    z[..., 3] = e[..., 0]
+    return z
+
+
+def robot_coefficients():
+    """Coefficients of the affine ``A(z)``, ``B(z)`` of the tracking error (SPEC section 3).
+
+    Returns
+    -------
+    A0 : numpy.ndarray, shape (3, 3)
+    A_coef : numpy.ndarray, shape (4, 3, 3)
+    B0 : numpy.ndarray, shape (3, 2)
+    B_coef : numpy.ndarray, shape (4, 3, 2)
+        ``A(z) = A0 + sum_j z_j A_coef[j]``, ``B(z) = B0 + sum_j z_j B_coef[j]``.
+    """
+    A0 = np.zeros((3, 3))
+    A_coef = np.zeros((4, 3, 3))
+    A_coef[0, 0, 1], A_coef[0, 1, 0] = 1.0, -1.0  # omega_R
+    A_coef[1, 1, 2] = 1.0  # v_R sinc(e_theta)
+    B0 = np.array([[-1.0, 0.0], [0.0, 0.0], [0.0, -1.0]])
+    B_coef = np.zeros((4, 3, 2))
+    B_coef[2, 0, 1] = 1.0  # e_y
+    B_coef[3, 1, 1] = -1.0  # e_x
+    return A0, A_coef, B0, B_coef
+
+
+def robot_ts_model_from_premises(premise_vars: Sequence[PremiseVariable]) -> TSModel:
+    """The 16-rule T-S model of the tracking error for given premise bounds.
+
+    Parameters
+    ----------
+    premise_vars : sequence of 4 PremiseVariable
+        In the order of `PREMISE_NAMES` (for example from `premise_bounds`, or outer bounds of
+        a family of paths for an interval type-2 design).
+
+    Returns
+    -------
+    TSModel
+        ``A (16, 3, 3)``, ``B (16, 3, 2)``.
+    """
+    premise_vars = tuple(premise_vars)
+    if len(premise_vars) != 4:
+        raise InvalidInputError(
+            f"premise_vars: expected 4 premises {list(PREMISE_NAMES)} but found {len(premise_vars)}"
+        )
+    return TSModel.from_sector_nonlinearity(*robot_coefficients(), premise_vars)
+
+
+def robot_ts_model(reference, *, box=ERROR_BOX, n: int = 2001) -> TSModel:
+    """The 16-rule T-S model of SPEC section 5 for a reference and an error box.
+
+    Parameters
+    ----------
+    reference : fuzzypdc.robot.paths.Reference
+    box : sequence of 3 floats  [m, m, rad]
+        ``(b_x, b_y, b_theta)``; the model is exact for ``|e_x| <= b_x``, ``|e_y| <= b_y``,
+        ``|e_theta| <= b_theta`` along this reference.
+    n : int
+        Sample count passed to `premise_bounds`.
+
+    Returns
+    -------
+    TSModel
+    """
+    return robot_ts_model_from_premises(premise_bounds(reference, box=box, n=n))
+
+
+@dataclass(frozen=True)
+class ScenarioCertificate:
+    """Whether a certified design covers a scenario's initial error.
+
+    Attributes
+    ----------
+    certified : bool
+        ``V(e_0) = e_0^T P e_0 <= c``: the trajectory stays in the level set, hence in the error
+        box where the T-S model is exact, and the design's certificate applies to it.
+    V0 : float
+        ``e_0^T P e_0``.
+    region : CertifiedRegion
+        The largest level set of ``V`` inside the box.
+    message : str
+    """
+
+    certified: bool
+    V0: float
+    region: CertifiedRegion
+    message: str
+
+
+def scenario_certificate(P, e0, *, box=ERROR_BOX) -> ScenarioCertificate:
+    """Check that a scenario's initial error lies in a design's certified region.
+
+    Parameters
+    ----------
+    P : array_like, shape (3, 3)
+        Lyapunov matrix of a design whose LMIs were certified on the T-S model built with the same
+        ``box`` (a design that failed its own check certifies nothing, whatever this returns).
+    e0 : array_like, shape (3,)
+        Initial error ``(e_x, e_y, e_theta)`` [m, m, rad].
+    box : sequence of 3 floats  [m, m, rad]
+
+    Returns
+    -------
+    ScenarioCertificate
+    """
+    region = certified_region(P, check_box(box))
+    e0 = check_finite("e0", as_array("e0", e0, ndim=1))
+    V0 = float(region.value(e0))
+    ok = bool(V0 <= region.level * (1 + 1e-12))
+    if ok:
+        msg = (
+            f"e0 = {e0.tolist()} is inside the certified region (V(e0) = {V0:.4g} <= "
+            f"c = {region.level:.4g}): the certificate applies to this scenario"
+        )
+    else:
+        msg = (
+            f"e0 = {e0.tolist()} is outside the certified region (V(e0) = {V0:.4g} > "
+            f"c = {region.level:.4g}, binding state {region.binding}): the trajectory may leave "
+            "the error box, where the T-S model is not exact; do not call this run certified"
+        )
+    return ScenarioCertificate(certified=ok, V0=V0, region=region, message=msg)
+
+
+# ------------------------------------------------------------------ local approximation
+
+
+@dataclass(frozen=True)
+class SelectedPremises:
+    """Premise function of a reduced controller: `premises` restricted to some columns.
+
+    A picklable callable ``(e, ref) -> z[..., indices]`` for
+    `fuzzypdc.robot.controllers.pdc.PDCController` (``premises=`` option).
+
+    Parameters
+    ----------
+    indices : tuple of int
+        Positions in `PREMISE_NAMES` of the premises kept, in order.
+    """
+
+    indices: tuple[int, ...]
+
+    def __call__(self, e, ref) -> np.ndarray:
+        return premises(e, ref)[..., list(self.indices)]
+
+
+def reduced_robot_model(model: TSModel, *, keep=PREMISE_NAMES[:2], at=None) -> TSModel:
+    """Local approximation: keep some premises, freeze the others at the operating point.
+
+    For the robot the operating point is ``e = 0``; dropping ``e_y`` and ``e_x`` (which enter
+    only ``B``) gives the 4-rule model over ``(omega_R, v_R sinc(e_theta))`` with the constant
+    input matrix ``B = [[-1, 0], [0, 0], [0, -1]]`` of the linearisation.
+
+    Parameters
+    ----------
+    model : TSModel
+        Full model (for example from `robot_ts_model`).
+    keep : sequence of str
+        Names of the premises kept.
+    at : mapping of str to float, optional
+        Values of the dropped premises (default 0, the operating point ``e = 0``).
+
+    Returns
+    -------
+    TSModel
+        The reduced model; it is *not* exact for the full error dynamics, see
+        `robust_reduced_design` for a controller that is nevertheless certified.
+    """
+    _, dropped = _split(model, keep)
+    at = dict(at or {})
+    values = {model.names[j]: float(at.pop(model.names[j], 0.0)) for j in dropped}
+    if at:
+        raise InvalidInputError(f"at: {sorted(at)} are not dropped premises of the model")
+    return model.fix_premises(values)
+
+
+@dataclass(frozen=True, eq=False)
+class ReducedDesign:
+    """A reduced-rule PDC design certified against the full T-S model (`robust_reduced_design`).
+
+    Attributes
+    ----------
+    model : TSModel
+        The controller's reduced model (its premises and firing strengths), ``r_c`` rules.
+    F : numpy.ndarray, shape (r_c, m, n)
+    P, X : numpy.ndarray, shape (n, n)
+        ``P = X^{-1}``, the Lyapunov matrix of the certificate.
+    decay_rate : float  [1/s]
+        ``alpha`` certified: ``V' <= -2 alpha V`` along the full model inside its bounds.
+    kept, dropped : tuple of str
+        Premise names kept in the controller / treated as plant-only uncertainty.
+    n_plant_vertices : int
+        Vertices of the full model the conditions cover.
+    success : bool
+        The solver answered and the numpy check of every block passed.
+    status, message : str
+    worst_eigenvalue : float
+        Largest eigenvalue over every condition block, recomputed from ``P`` and ``F`` (must be
+        < 0), relative to ``lambda_max(P)``.
+    n_blocks : int
+        Number of condition blocks.
+    solve_time : float  [s]
+        Wall time of the whole design (every bisection step).
+    n_solves : int
+    """
+
+    model: TSModel
+    F: np.ndarray
+    P: np.ndarray
+    X: np.ndarray
+    decay_rate: float
+    kept: tuple[str, ...]
+    dropped: tuple[str, ...]
+    n_plant_vertices: int
+    success: bool
+    status: str
+    message: str
+    worst_eigenvalue: float
+    n_blocks: int
+    solve_time: float
+    n_solves: int
+
+    @property
+    def n_rules(self) -> int:
+        """Rules of the controller."""
+        return self.model.n_rules
+
+    def controller(self, *, name: str | None = None, monitor: bool = True):
+        """The `~fuzzypdc.robot.controllers.pdc.PDCController` of this design.
+
+        Raises
+        ------
+        CertificationError
+            If the design did not pass its check.
+        """
+        from fuzzypdc.robot.controllers.pdc import (
+            PDCController,  # controllers depend on this module
+        )
+
+        if not self.success:
+            raise CertificationError(f"reduced design not certified: {self.message}")
+        idx = tuple(PREMISE_NAMES.index(nm) for nm in self.kept)
+        return PDCController(
+            self.model,
+            self.F,
+            premises=SelectedPremises(idx),
+            name=name or f"pdc-t1-{self.n_rules}r",
+            monitor=monitor,
+        )
+
+
+def robust_reduced_design(
+    model: TSModel,
+    *,
+    keep=PREMISE_NAMES[:2],
+    decay_rate: float | None = None,
+    e0=None,
+    input_bound: float | None = None,
+    region_box=None,
+    margin: float = 1e-6,
+    bounds: tuple[float, float] = (0.0, 100.0),
+    tol: float = 1e-3,
+    solver: str = "CLARABEL",
+) -> ReducedDesign:
+    """PDC gains over a subset of the premises, certified for the full T-S model.
+
+    Theorem (used here).  Split the premises of the full model into kept ones (grades
+    ``h_k``, ``k = 0..r_c-1``, rule order of `fuzzypdc.ts.model.rule_bits` over the kept premises)
+    and dropped ones (grades ``g_l``, ``l = 0..L-1``).  The product memberships factor, so the
+    full model is ``e' = sum_k sum_l h_k g_l (A_kl e + B_kl u)`` with ``A_kl, B_kl`` its vertex
+    matrices.  The controller ``u = -sum_j h_j F_j e`` uses the kept premises only, with the
+    plant's own grades ``h_j``; the dropped premises are plant-only (bounded, convex)
+    uncertainty.  The closed loop is
+
+        ``e' = sum_l g_l sum_k sum_j h_k h_j (A_kl - B_kl F_j) e``.
+
+    With ``X = P^{-1}``, ``M_j = F_j X``, ``Gamma^l_kj = He(A_kl X - B_kl M_j) + 2 alpha X``: if
+    for every ``l``
+
+        ``Gamma^l_kk < 0`` for all ``k`` and ``Gamma^l_kj + Gamma^l_jk <= 0`` for ``k < j``,
+
+    then ``V = e^T P e`` satisfies ``V' <= -2 alpha V`` wherever every premise (kept and
+    dropped) lies within its bounds, because for each ``l`` the inner double sum is the
+    Tanaka-Wang form with matched grades, and ``sum_l g_l (.)`` is a convex combination.  The
+    pairing never mixes different ``l`` and never needs ``Gamma^l_kj < 0`` for ``k != j`` (that
+    all-pairs form would be the imperfect-matching condition for the kept premises, which are
+    matched here).  With no premise dropped it is the Tanaka-Wang condition of the full model,
+    so both designs are compared on the same footing.
+
+    Conventions follow `fuzzypdc.synthesis`: strict inequalities as ``<= -margin I``; ``X >= I``
+    when the conditions are homogeneous; ``e0`` with ``[[1, e0^T], [e0, X]] >= 0``;
+    ``input_bound`` ``mu`` with ``[[X, M_k^T], [M_k, mu^2 I]] >= 0``; ``region_box`` with
+    ``X_ii <= b_i^2 - margin``.
+
+    Parameters
+    ----------
+    model : TSModel
+        The full model (the plant).
+    keep : sequence of str, keyword-only
+        Names of the controller's premises (default ``omega_R`` and ``v_R sinc(e_theta)``).
+    decay_rate : float, optional, keyword-only  [1/s]
+        Fixed ``alpha``; when None the largest one is found by bisection in ``bounds``.
+    e0 : array_like, shape (n,), optional, keyword-only
+    input_bound : float, optional, keyword-only
+    region_box : array_like, shape (n,), optional, keyword-only
+    margin : float, keyword-only
+    bounds : (float, float), keyword-only  [1/s]
+        Bisection interval of ``alpha``.
+    tol : float, keyword-only  [1/s]
+        Bisection tolerance.
+    solver : str, keyword-only
+        cvxpy solver name.
+
+    Returns
+    -------
+    ReducedDesign
+        ``success`` is False (and ``message`` says why) when no ``alpha`` in ``bounds`` is
+        feasible or the numpy check fails; the gains of a failed design are not to be used.
+    """
+    t0 = time.perf_counter()
+    kept, dropped = _split(model, keep)
+    n, m = model.n_states, model.n_inputs
+    vert = _vertex_table(model, kept, dropped)  # (r_c, L) -> full rule index
+    r_c, L = vert.shape
+    X = cp.Variable((n, n), symmetric=True)
+    Ms = [cp.Variable((m, n)) for _ in range(r_c)]
+    alpha = cp.Parameter(nonneg=True, value=0.0)
+    homogeneous = e0 is None and input_bound is None and region_box is None
+    cons = [X >> (np.eye(n) if homogeneous else margin * np.eye(n))]
+    I = -margin * np.eye(n)
+    for l in range(L):
+        G = {}
+        for k in range(r_c):
+            AX = model.A[vert[k, l]] @ X
+            for j in range(r_c):
+                S = AX - model.B[vert[k, l]] @ Ms[j]
+                G[k, j] = S + S.T + 2 * alpha * X
+        for k in range(r_c):
+            cons.append(G[k, k] << I)
+            for j in range(k + 1, r_c):
+                cons.append(G[k, j] + G[j, k] << I)
+    if e0 is not None:
+        e0 = check_finite("e0", as_array("e0", e0)).reshape(-1, 1)
+        cons.append(cp.bmat([[np.ones((1, 1)), e0.T], [e0, X]]) >> 0)
+    if input_bound is not None:
+        mu = check_positive("input_bound", input_bound)
+        for Mk in Ms:
+            cons.append(cp.bmat([[X, Mk.T], [Mk, mu**2 * np.eye(m)]]) >> 0)
+    if region_box is not None:
+        b = check_finite("region_box", as_array("region_box", region_box))
+        cons.append(cp.diag(X) <= b**2 - margin)
+    problem = cp.Problem(cp.Minimize(0), cons)
+    n_solves = 0
+
+    def attempt(a):
+        nonlocal n_solves
+        alpha.value = float(a)
+        n_solves += 1
+        try:
+            problem.solve(solver=solver)
+        except cp.error.SolverError as exc:
+            return f"solver_error ({exc})", None
+        if problem.status != cp.OPTIMAL:
+            return problem.status, None
+        Xv = 0.5 * (X.value + X.value.T)
+        return problem.status, (Xv, [Mk.value for Mk in Ms])
+
+    if decay_rate is not None:
+        a_best = check_positive("decay_rate", decay_rate, allow_zero=True)
+        status, sol = attempt(a_best)
+    else:
+        lo, hi = (float(x) for x in bounds)
+        status, sol = attempt(lo)
+        a_best = lo
+        if sol is not None:
+            while hi - lo > tol:
+                mid = 0.5 * (lo + hi)
+                st, s_mid = attempt(mid)
+                if s_mid is not None:
+                    lo, a_best, sol, status = mid, mid, s_mid, st
+                else:
+                    hi = mid
+    red = model.fix_premises({model.names[j]: model.premises[j].midpoint for j in dropped})
+    names_k = tuple(model.names[j] for j in kept)
+    names_d = tuple(model.names[j] for j in dropped)
+    n_blocks = L * r_c * (r_c + 1) // 2
+    if sol is None:
+        nan = np.full((n, n), np.nan)
+        return ReducedDesign(
+            model=red, F=np.full((r_c, m, n), np.nan), P=nan, X=nan, decay_rate=float("nan"),
+            kept=names_k, dropped=names_d, n_plant_vertices=model.n_rules, success=False,
+            status=str(status),
+            message=f"no feasible decay rate at alpha = {a_best:g} (solver status {status})",
+            worst_eigenvalue=float("nan"), n_blocks=n_blocks,
+            solve_time=time.perf_counter() - t0, n_solves=n_solves,
+        )  # fmt: skip
+    Xv, Mv = sol
+    P = np.linalg.inv(Xv)
+    P = 0.5 * (P + P.T)
+    F = np.stack([Mk @ P for Mk in Mv])
+    worst = reduced_certificate(model, F, P, keep=names_k, decay_rate=a_best)
+    ok = bool(worst < 0 and np.linalg.eigvalsh(P).min() > 0)
+    msg = (
+        f"{r_c}-rule controller over {list(names_k)} certified against the {model.n_rules}-"
+        f"vertex model with decay rate {a_best:.6g} 1/s (worst block eigenvalue "
+        f"{worst:.3g} lambda_max(P))"
+        if ok
+        else f"numpy check failed: worst block eigenvalue {worst:.3g} lambda_max(P) >= 0"
+    )
+    return ReducedDesign(
+        model=red, F=F, P=P, X=Xv, decay_rate=float(a_best), kept=names_k, dropped=names_d,
+        n_plant_vertices=model.n_rules, success=ok, status=str(status), message=msg,
+        worst_eigenvalue=float(worst), n_blocks=n_blocks, solve_time=time.perf_counter() - t0,
+        n_solves=n_solves,
+    )  # fmt: skip
+
+
+def reduced_certificate(model: TSModel, F, P, *, keep, decay_rate: float = 0.0) -> float:
+    """Recompute the conditions of `robust_reduced_design` with numpy, trusting no solver.
+
+    In the Lyapunov variables the blocks are ``Q^l_kj = He(P (A_kl - B_kl F_j)) + 2 alpha P``
+    (congruent to ``Gamma^l_kj`` through ``X``); the design is certified when
+    ``lambda_max(Q^l_kk) < 0`` and ``lambda_max(Q^l_kj + Q^l_jk) < 0`` for every ``l`` and
+    ``k < j``.
+
+    Parameters
+    ----------
+    model : TSModel
+        Full model.
+    F : array_like, shape (r_c, m, n)
+    P : array_like, shape (n, n)
+    keep : sequence of str
+    decay_rate : float  [1/s]
+
+    Returns
+    -------
+    float
+        Largest block eigenvalue divided by ``lambda_max(P)`` (certified when < 0).
+    """
+    kept, dropped = _split(model, keep)
+    vert = _vertex_table(model, kept, dropped)
+    r_c = vert.shape[0]
+    F = check_finite("F", as_array("F", F))
+    if F.shape != (r_c, model.n_inputs, model.n_states):
+        raise InvalidInputError(
+            f"F: expected shape ({r_c}, {model.n_inputs}, {model.n_states}) but found "
+            f"{tuple(F.shape)}"
+        )
+    P = as_array("P", P)
+    Acl = model.A[vert][:, :, None] - np.einsum("klab,jbc->kljac", model.B[vert], F)
+    PA = np.einsum("ab,kljbc->kljac", P, Acl)
+    Q = PA + np.swapaxes(PA, -1, -2) + 2 * decay_rate * P  # (r_c, L, r_c, n, n)
+    ks, js = np.triu_indices(r_c, k=1)
+    blocks = [Q[np.arange(r_c), :, np.arange(r_c)]]  # (r_c, L, n, n)
+    if ks.size:
+        blocks.append(Q[ks, :, js] + Q[js, :, ks])
+    worst = max(float(np.linalg.eigvalsh(b).max()) for b in blocks)
+    return worst / float(np.linalg.eigvalsh(P).max())
+
+
+def _split(model: TSModel, keep) -> tuple[list[int], list[int]]:
+    keep = [keep] if isinstance(keep, str) else list(keep)
+    unknown = [nm for nm in keep if nm not in model.names]
+    if unknown or not keep or len(set(keep)) != len(keep):
+        raise InvalidInputError(
+            f"keep: expected distinct names among the model's premises {list(model.names)} "
+            f"but found {keep}"
+        )
+    kept = [model.names.index(nm) for nm in keep]
+    if kept != sorted(kept):
+        raise InvalidInputError(f"keep: give the premises in the model's order {model.names}")
+    return kept, [j for j in range(model.n_premises) if j not in kept]
+
+
+def _vertex_table(model: TSModel, kept, dropped) -> np.ndarray:
+    bits = model.bits.astype(int)
+    k = np.zeros(model.n_rules, dtype=int)
+    for j in kept:
+        k = 2 * k + bits[:, j]
+    l = np.zeros(model.n_rules, dtype=int)
+    for j in dropped:
+        l = 2 * l + bits[:, j]
+    table = np.empty((2 ** len(kept), 2 ** len(dropped)), dtype=int)
+    table[k, l] = np.arange(model.n_rules)
+    return table
+
+
+def _pad(lo: float, hi: float) -> tuple[float, float]:
+    scale = max(1.0, abs(lo), abs(hi))
+    if hi - lo < _DEGENERATE_PAD * scale:
+        mid = 0.5 * (lo + hi)
+        return mid - _DEGENERATE_PAD * scale, mid + _DEGENERATE_PAD * scale
+    return lo, hi
+
+
+# ------------------------------------------------------------------ interval type-2 model
+
+
+def robot_it2_model(ranges, *, box=ERROR_BOX, outer=None) -> IT2TSModel:
+    """The robot's 16-rule IT2 model for a family's per-path premise ranges.
+
+    Parameters
+    ----------
+    ranges : fuzzypdc.robot.family.PremiseRanges
+        Per-path ``[a_p, b_p]`` of ``omega_R`` and ``v_R sinc(e_theta)``.
+    box : sequence of 3 floats  [m, m, rad]
+        Error box; ``e_y``, ``e_x`` stay type-1 on ``[-b_y, b_y]``, ``[-b_x, b_x]``.
+    outer : dict, optional
+        ``{"omega_R": (lo, hi), "v_R sinc(e_theta)": (lo, hi)}`` outer bounds that replace the
+        family's ``a_min``, ``b_max`` when they are wider (e.g. refined over the continuous
+        uncertainty set by `fuzzypdc.robot.family.UncertaintySet.outer_extremes`).
+
+    Returns
+    -------
+    IT2TSModel
+    """
+    box = check_box(box)
+    return robot_it2_model_from_ranges(ranges.names, ranges.low, ranges.high, box=box, outer=outer)
+
+
+def robot_it2_model_from_ranges(names, low, high, *, box=ERROR_BOX, outer=None) -> IT2TSModel:
+    """As `robot_it2_model`, from arrays ``low, high`` of shape (N, 2)."""
+    box = check_box(box)
+    low = check_shape("low", as_array("low", low), (None, 2))
+    high = check_shape("high", as_array("high", high), (None, 2))
+    outer = dict(outer or {})
+    check_keywords("outer", outer, tuple(names))
+    prem = []
+    for j, name in enumerate(names):
+        p = IT2Premise.from_ranges(name, low[:, j], high[:, j])
+        if name in outer:
+            lo, hi = (float(v) for v in outer[name])
+            p = replace(p, a_min=min(p.a_min, lo), b_max=max(p.b_max, hi))
+        prem.append(p)
+    prem.append(IT2Premise.type1(PremiseVariable("e_y", -box[1], box[1])))
+    prem.append(IT2Premise.type1(PremiseVariable("e_x", -box[0], box[0])))
+    return IT2TSModel.from_sector_nonlinearity(*robot_coefficients(), prem)

@@ -1,0 +1,1248 @@
+"""Robustness of type-1 and interval type-2 PDC over a family of reference paths (SPEC 7, 8).
+
+Three fuzzy designs share one objective (the study's ``[type1]`` table: conditions, objective,
+``Q``, ``R``, decay rate, input bound), so that only what they know about the paths differs:
+
+- ``type1-nominal``: type-1 PDC on the T-S model of the nominal path (the study's reference);
+- ``type1-family``: type-1 PDC on the family's outer premise bounds.  Its controller uses the
+  plant's own outer-bound grades (perfect matching), so Tanaka-Wang certifies it for the family;
+- ``type2``: interval type-2 PDC on the same outer bounds, with the footprint of
+  `fuzzypdc.synthesis.it2` and the imperfect-matching certificate (membership-dependent by default).
+
+`robustness_study` simulates them and the classical controller over many random paths of the
+family and a set of initial errors, in one batched `fuzzypdc.robot.simulation.simulate` call per
+controller, and reports metric distributions, how often and how far each controller leaves its
+certified region (the invariant level set ``e' P e <= c`` inside the error box, and the premise
+bounds of its model), and smoothness.  `feasibility_map` grows the uncertainty set about its
+centre and records whether the LMIs stay feasible and the best certified decay rate.
+`robustness_section` puts all of it in the study's report.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from fuzzypdc._validation import as_array, check_keywords
+from fuzzypdc.errors import ConfigError, InvalidInputError, PathError
+from fuzzypdc.robot.controllers.classical import ClassicalController
+from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
+from fuzzypdc.robot.controllers.pdc import PDCController
+from fuzzypdc.robot.family import (
+    PAPER_FAMILIES,
+    ReferenceFamily,
+    UncertaintySet,
+    nominal_parameters,
+)
+from fuzzypdc.robot.kinematics import sinc
+from fuzzypdc.robot.metrics import tracking_metrics
+from fuzzypdc.robot.paths import FixedDuration
+from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.robot.tracking import check_box, robot_it2_model, robot_ts_model
+from fuzzypdc.synthesis import Disc, synthesize
+from fuzzypdc.synthesis.it2 import certify_it2, synthesize_it2
+from fuzzypdc.ts.analysis import certified_region, closed_loop_poles
+from fuzzypdc.ts.it2 import IT2TSModel
+from fuzzypdc.ts.model import TSModel
+
+__all__ = [
+    "STUDY_METRICS",
+    "FamilyDesigns",
+    "design_family_controllers",
+    "initial_errors",
+    "RobustnessResult",
+    "robustness_study",
+    "FeasibilityMap",
+    "feasibility_map",
+    "robustness_section",
+    "type1_options_from_config",
+]
+
+#: Metrics whose distributions the study reports (lower is better for every one).
+STUDY_METRICS = (
+    "ise",
+    "iae",
+    "effort",
+    "tv_v",
+    "tv_omega",
+    "peak_wheel_acceleration",
+    "settling_time",
+    "time_outside_certified",
+)
+#: Radius [1/s] of the pole disc shared by the three designs (see `design_family_controllers`).
+DEFAULT_POLE_RADIUS = 100.0
+#: Scale factors of the uncertainty set for the default feasibility map.
+DEFAULT_FACTORS = (0.5, 1.0, 2.0, 3.0, 4.0)
+#: Bisection bracket [1/s] and tolerance of the best-decay searches of the feasibility map.
+_MAP_DECAY_BOUNDS = (0.0, 2.0)
+_MAP_DECAY_TOL = 0.05
+_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+
+
+# --------------------------------------------------------------------------------------------
+# designs
+# --------------------------------------------------------------------------------------------
+
+
+def type1_options_from_config(cfg: dict) -> tuple[np.ndarray, dict]:
+    """Error box ``[m, m, rad]`` and synthesis options from a study's ``[type1]`` table.
+
+    Keys: ``box`` (third entry in degrees), ``conditions``, ``objective``, ``Q``, ``R`` (diagonal
+    weights), ``decay_rate`` (0: none) and, when present, ``input_bound`` (0: none).
+    """
+    try:
+        box = check_box([cfg["box"][0], cfg["box"][1], np.deg2rad(cfg["box"][2])])
+        opts: dict = {"conditions": cfg["conditions"], "objective": cfg["objective"]}
+        if cfg["objective"] == "guaranteed-cost":
+            opts["Q"] = np.diag(np.asarray(cfg["Q"], dtype=float))
+            opts["R"] = np.diag(np.asarray(cfg["R"], dtype=float))
+        if float(cfg.get("decay_rate", 0.0)) > 0 and cfg["objective"] != "max-decay":
+            opts["decay_rate"] = float(cfg["decay_rate"])
+        if float(cfg.get("input_bound", 0.0)) > 0:
+            opts["input_bound"] = float(cfg["input_bound"])
+    except (KeyError, IndexError, TypeError, InvalidInputError) as exc:
+        raise ConfigError(f"[type1]: cannot read the design options ({exc})") from exc
+    return box, opts
+
+
+@dataclass(frozen=True)
+class FamilyDesigns:
+    """The three fuzzy designs of the robustness study and their models.
+
+    Attributes
+    ----------
+    uncertainty : UncertaintySet
+    family : ReferenceFamily
+        The sampled family (grid of ``n_grid`` points per parameter) the bounds come from.
+    outer : dict
+        Outer extremes of ``v_R`` and ``omega_R`` refined over the continuous set.
+    models : dict
+        ``{"type1-nominal": TSModel, "type1-family": TSModel, "type2": IT2TSModel}``.
+    designs : dict
+        Name to `fuzzypdc.synthesis.Design` or `fuzzypdc.synthesis.it2.IT2Design`.
+    options : dict
+        The shared synthesis options.
+    box : numpy.ndarray, shape (3,)
+    e0 : numpy.ndarray, shape (3,)
+    weight_m : float
+    max_decay : dict
+        Name to the largest certified decay rate of the same model and condition [1/s] (None
+        when not computed or not found).
+    timings : dict
+        Seconds per design step.
+    """
+
+    uncertainty: UncertaintySet
+    family: ReferenceFamily
+    outer: dict
+    models: dict
+    designs: dict
+    options: dict
+    box: np.ndarray
+    e0: np.ndarray
+    weight_m: float
+    max_decay: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+
+    def certified(self, name: str) -> bool:
+        """Whether design ``name`` passed its independent check."""
+        return bool(self.designs[name].certified)
+
+    def controller(self, name: str, *, label: str | None = None):
+        """The controller of a certified design (refuses an uncertified one)."""
+        d = self.designs[name].require()
+        label = label or name
+        if name == "type2":
+            return IT2PDCController(self.models[name], d.F, weight_m=self.weight_m, name=label)
+        return PDCController(self.models[name], d.F, name=label)
+
+    def certified_level(self, name: str) -> float:
+        """Level ``c`` of the largest level set of ``e' P e`` inside the error box."""
+        return certified_region(self.designs[name].P, self.box).level
+
+    def summary(self) -> dict:
+        """JSON-friendly overview of the three designs."""
+        out = {}
+        for name, d in self.designs.items():
+            model = self.models[name]
+            outer = model.outer if isinstance(model, IT2TSModel) else model
+            entry = {
+                "certified": bool(d.certified),
+                "status": d.status,
+                "condition": d.conditions,
+                "objective": d.options.objective,
+                "cost_bound": d.cost_bound,
+                "decay_rate": d.decay_rate,
+                "max_decay_rate": self.max_decay.get(name),
+                "premise_bounds": [[float(a), float(b)] for a, b in zip(outer.low, outer.high)],
+                "message": d.message,
+            }
+            if d.certified:
+                region = certified_region(d.P, self.box)
+                entry["certified_level"] = region.level
+                entry["e0_in_certified_region"] = bool(region.contains(self.e0))
+                entry["poles"] = closed_loop_poles(outer, d.F).summary()
+            out[name] = entry
+        return out
+
+
+def design_family_controllers(
+    reference,
+    uncertainty: UncertaintySet,
+    *,
+    e0,
+    box,
+    options: dict,
+    n_grid: int = 5,
+    weight_m: float = 0.5,
+    matching: str = "membership-dependent",
+    max_decay=True,
+    pole_radius: float | None = DEFAULT_POLE_RADIUS,
+    solver_kwargs: dict | None = None,
+) -> FamilyDesigns:
+    """Design ``type1-nominal``, ``type1-family`` and ``type2`` with one shared objective.
+
+    Parameters
+    ----------
+    reference : fuzzypdc.robot.paths.Reference
+        The nominal path (the type-1 nominal model is built on it).
+    uncertainty : UncertaintySet
+        The path family; sampled on ``n_grid`` points per uncertain parameter.
+    e0 : array_like, shape (3,)
+        Initial error of the objective (guaranteed cost, input bound) [m, m, rad].
+    box : sequence of 3 floats  [m, m, rad]
+        Error box of the T-S region.
+    options : dict
+        Synthesis options shared by the three designs (``conditions``, ``objective``, ``Q``,
+        ``R``, ``decay_rate``, ``input_bound``); ``conditions`` is the type-1 family and the
+        pair relaxation of the type-2 condition.
+    n_grid : int
+    weight_m : float
+        Weight of the upper firing strengths in the IT2 controller.
+    matching : {"membership-dependent", "all-pairs"}
+        Imperfect-matching certificate of the type-2 design.
+    max_decay : bool or sequence of str
+        Also compute the largest certified decay rate of the model and condition of every design
+        (True) or of the designs named.
+    pole_radius : float or None  [1/s]
+        Local poles of every design in the disc ``|s| <= pole_radius`` (Chilali-Gahinet,
+        SPEC section 6), the same for the three designs.  The cost bound from a single ``e0``
+        leaves the gains free in directions ``e0`` does not excite, and the type-2 cost optimum
+        otherwise uses an ``e_x`` gain of several thousand 1/s, beyond any motor and beyond the
+        stability limit of RK4 at ``dt = 1e-3 s``; the disc leaves the type-1 optima unchanged.
+    solver_kwargs : dict, optional
+        ``solver``, ``fallback`` passed to every synthesis (default Clarabel, no fallback).
+
+    Returns
+    -------
+    FamilyDesigns
+    """
+    box = check_box(box)
+    e0 = as_array("e0", e0, ndim=1)
+    check_keywords(
+        "options",
+        options,
+        ("conditions", "objective", "Q", "R", "decay_rate", "input_bound", "pole_region"),
+    )
+    skw = {"fallback": None} if solver_kwargs is None else dict(solver_kwargs)
+    timings = {}
+    t0 = time.perf_counter()
+    family = uncertainty.family(n_grid=n_grid)
+    outer = uncertainty.outer_extremes(n_grid=n_grid)
+    ranges = family.premise_ranges(box=box)
+    s_lo = float(sinc(box[2]))
+    it2 = robot_it2_model(
+        ranges,
+        box=box,
+        outer={
+            "omega_R": (outer["omega_R_min"], outer["omega_R_max"]),
+            "v_R sinc(e_theta)": (outer["v_R_min"] * s_lo, outer["v_R_max"]),
+        },
+    )
+    nominal = robot_ts_model(reference, box=box)
+    timings["models"] = time.perf_counter() - t0
+    opts = dict(options)
+    conditions = opts.pop("conditions", "tanaka-wang")
+    needs_e0 = opts.get("objective") == "guaranteed-cost" or "input_bound" in opts
+    if needs_e0:
+        opts["e0"] = e0
+    if pole_radius is not None:
+        opts["pole_region"] = Disc(q=0.0, rho=float(pole_radius))
+    models = {"type1-nominal": nominal, "type1-family": it2.outer, "type2": it2}
+    designs = {}
+    for name in ("type1-nominal", "type1-family"):
+        t0 = time.perf_counter()
+        designs[name] = _first_certified(
+            lambda sc, name=name: synthesize(
+                models[name], conditions=conditions, scaling=sc, diagnose=False, **opts, **skw
+            ),
+            box,
+        )
+        timings[name] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    relaxation = conditions if conditions in ("tanaka-wang", "tuan") else "tanaka-wang"
+    designs["type2"] = _first_certified(
+        lambda sc: synthesize_it2(
+            it2,
+            matching=matching,
+            relaxation=relaxation,
+            weight_m=weight_m,
+            scaling=sc,
+            **opts,
+            **skw,
+        ),
+        box,
+    )
+    timings["type2"] = time.perf_counter() - t0
+    best = {}
+    which = ("type1-nominal", "type1-family", "type2") if max_decay is True else max_decay or ()
+    t0 = time.perf_counter()
+    dk = {"objective": "max-decay", "tol": _MAP_DECAY_TOL, "max_decay_bounds": (0.0, 5.0)}
+    for name in which:
+        if name == "type2":
+            d = synthesize_it2(
+                it2,
+                matching=matching,
+                relaxation=relaxation,
+                weight_m=weight_m,
+                scaling=box,
+                **dk,
+                **skw,
+            )
+        else:
+            d = synthesize(
+                models[name], conditions=conditions, scaling=box, diagnose=False, **dk, **skw
+            )
+        best[name] = d.decay_rate if d.certified else None
+    timings["max_decay"] = time.perf_counter() - t0
+    return FamilyDesigns(
+        uncertainty=uncertainty,
+        family=family,
+        outer=outer,
+        models=models,
+        designs=designs,
+        options={"conditions": conditions, **opts},
+        box=box,
+        e0=e0,
+        weight_m=weight_m,
+        max_decay=best,
+        timings=timings,
+    )
+
+
+def _first_certified(solve, box):
+    """Solve the design problem, and again in the state scaled by the error box if needed.
+
+    Both are the same problem (scaling only conditions it); the first certified answer is
+    kept, otherwise the last one, with the attempts of both in its message.
+    """
+    first = solve(None)
+    if first.certified:
+        return first
+    second = solve(box)
+    if second.certified:
+        return second
+    return replace(second, message=f"{second.message} (unscaled attempt: {first.message})")
+
+
+# --------------------------------------------------------------------------------------------
+# robustness study
+# --------------------------------------------------------------------------------------------
+
+
+def initial_errors(e0, n_errors: int, *, box, seed=0, fraction: float = 0.5) -> np.ndarray:
+    """The study's initial errors: ``e0`` first, then seeded uniform draws in ``fraction * box``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_errors, 3)  [m, m, rad]
+    """
+    e0 = as_array("e0", e0, ndim=1)
+    box = check_box(box)
+    n = int(n_errors)
+    if n < 1:
+        raise InvalidInputError(f"n_errors: expected an integer >= 1 but found {n_errors!r}")
+    rng = np.random.default_rng(seed)
+    others = rng.uniform(-1.0, 1.0, (n - 1, 3)) * fraction * box
+    return np.vstack([e0[None, :], others])
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """Outcome of `robustness_study`.
+
+    Attributes
+    ----------
+    controllers : tuple of str
+    metrics : dict
+        ``{controller: {metric: numpy.ndarray (N,)}}`` over the ``N = n_paths * n_errors`` runs
+        (the `STUDY_METRICS` plus the region measures below).
+    region : dict
+        ``{controller: dict}`` of how often and how far runs left the certified region:
+        ``start_inside`` (fraction of runs whose ``e0`` lies in the level set), ``left``
+        (fraction that left the region at some time), ``time_outside`` (distribution [s]),
+        ``max_level_ratio`` (largest ``V / c``), ``premise_outside`` (fraction of runs whose
+        premises left the model's bounds), ``max_premise_excursion`` (largest distance beyond
+        a bound, relative to the premise's range), ``box_left`` (fraction of runs that left the
+        error box); None entries for a controller with no certificate.
+    n_paths, n_errors : int
+    paths : numpy.ndarray, shape (n_paths, 9)
+    errors : numpy.ndarray, shape (n_errors, 3)
+    seed : int
+    elapsed : dict
+        Seconds per controller simulation.
+    """
+
+    controllers: tuple
+    metrics: dict
+    region: dict
+    n_paths: int
+    n_errors: int
+    paths: np.ndarray
+    errors: np.ndarray
+    seed: int
+    elapsed: dict
+
+    def distribution(self, controller: str, metric: str) -> dict:
+        """Quantiles, mean and max of one metric over the runs.
+
+        NaN (no value, e.g. no certificate) is left out; ``inf`` (a run that never settles)
+        counts as larger than every number, so a median is ``inf`` when most runs never settle.
+        ``mean`` is over the finite values.
+        """
+        v = np.asarray(self.metrics[controller][metric], dtype=float)
+        f = v[~np.isnan(v)]
+        fin = f[np.isfinite(f)]
+        out = {"n": int(v.size), "n_finite": int(fin.size)}
+        if f.size:
+            qs = _quantile_inf(f, _QUANTILES)
+            out.update({f"q{int(q * 100):02d}": float(x) for q, x in zip(_QUANTILES, qs)})
+            out.update(max=float(f.max()), min=float(f.min()))
+            out["mean"] = float(fin.mean()) if fin.size else float("inf")
+        return out
+
+    def median(self, controller: str, metric: str) -> float | None:
+        """Median over the runs (None when no run is finite)."""
+        return self.distribution(controller, metric).get("q50")
+
+    def paired_win_rate(self, a: str, b: str, metric: str) -> float | None:
+        """Fraction of runs (same path, same ``e0``) where ``a`` is strictly below ``b``."""
+        x = np.asarray(self.metrics[a][metric], dtype=float)
+        y = np.asarray(self.metrics[b][metric], dtype=float)
+        ok = np.isfinite(x) & np.isfinite(y)
+        return float(np.mean(x[ok] < y[ok])) if ok.any() else None
+
+    def comparison(self, target: str = "type2", metrics=None) -> dict:
+        """For each metric: medians, the best controller, and whether ``target`` beats each."""
+        metrics = tuple(metrics or STUDY_METRICS)
+        out = {}
+        for m in metrics:
+            med = {c: self.median(c, m) for c in self.controllers}
+            valid = {c: v for c, v in med.items() if v is not None}
+            entry = {"median": med, "best": min(valid, key=valid.get) if valid else None}
+            if target in self.controllers:
+                entry["target_beats"] = {
+                    c: (
+                        None
+                        if med[target] is None or med[c] is None
+                        else bool(med[target] < med[c])
+                    )
+                    for c in self.controllers
+                    if c != target
+                }
+                entry["paired_win_rate"] = {
+                    c: self.paired_win_rate(target, c, m) for c in self.controllers if c != target
+                }
+            out[m] = entry
+        return out
+
+    def verdict(self, target: str = "type2", metrics=None) -> dict:
+        """On which metrics ``target`` has a lower median than every other controller."""
+        comp = self.comparison(target, metrics)
+        beats_all, loses = [], {}
+        for m, entry in comp.items():
+            tb = entry.get("target_beats", {})
+            known = {c: v for c, v in tb.items() if v is not None}
+            if known and all(known.values()):
+                beats_all.append(m)
+            else:
+                loses[m] = [c for c, v in known.items() if not v]
+        return {"target": target, "beats_all_on": beats_all, "does_not_beat": loses}
+
+    def to_dict(self) -> dict:
+        """JSON-friendly summary for ``results.json`` (distributions, not the raw runs).
+
+        Infinite values (a median of runs that never settle) are written as null.
+        """
+        return _finite_or_none(
+            {
+                "n_paths": self.n_paths,
+                "n_errors": self.n_errors,
+                "n_runs": self.n_paths * self.n_errors,
+                "seed": self.seed,
+                "initial_errors": self.errors.tolist(),
+                "controllers": list(self.controllers),
+                "distributions": {
+                    c: {m: self.distribution(c, m) for m in self.metrics[c]}
+                    for c in self.controllers
+                },
+                "certified_region": self.region,
+                "comparison": self.comparison(),
+                "verdict": self.verdict(),
+                "elapsed_seconds": self.elapsed,
+            }
+        )
+
+
+def robustness_study(
+    designs: FamilyDesigns,
+    *,
+    n_paths: int = 200,
+    n_errors: int = 4,
+    seed: int = 7,
+    robot=None,
+    dt: float = 1e-3,
+    classical: ClassicalController | None = None,
+    error_fraction: float = 0.5,
+) -> RobustnessResult:
+    """Simulate every certified design and the classical controller over random family paths.
+
+    Parameters
+    ----------
+    designs : FamilyDesigns
+    n_paths : int
+        Paths drawn uniformly (seeded) from the continuous uncertainty set.
+    n_errors : int
+        Initial errors per path: the designs' ``e0`` and ``n_errors - 1`` seeded draws in
+        ``error_fraction`` times the error box (`initial_errors`).
+    seed : int
+    robot : DifferentialDrive, optional
+    dt : float  [s]
+    classical : ClassicalController, optional
+        Default the paper's ``zeta = 0.6``, ``g = 0.1``.
+
+    Returns
+    -------
+    RobustnessResult
+    """
+    box = designs.box
+    params = designs.uncertainty.random(int(n_paths), seed=seed)
+    errors = initial_errors(designs.e0, n_errors, box=box, seed=seed + 1, fraction=error_fraction)
+    fam = ReferenceFamily(params, label=designs.uncertainty.label).repeat(len(errors))
+    E0 = np.tile(errors, (len(params), 1))
+    ctrls = {"classical": classical or ClassicalController()}
+    for name in ("type1-nominal", "type1-family", "type2"):
+        if designs.certified(name):
+            ctrls[name] = designs.controller(name)
+    metrics, region, elapsed = {}, {}, {}
+    for name, ctrl in ctrls.items():
+        t0 = time.perf_counter()
+        res = simulate(fam, ctrl, E0, robot=robot, dt=dt, t_final=fam.duration)
+        m = tracking_metrics(res, box=box)
+        info, outside_t = _region_measures(designs, name, res, box)
+        m["time_outside_certified"] = outside_t
+        metrics[name] = {k: np.asarray(m[k], dtype=float) for k in STUDY_METRICS}
+        metrics[name]["max_box_ratio"] = np.asarray(m["max_box_ratio"], dtype=float)
+        metrics[name]["time_outside_box"] = np.asarray(m["time_outside_region"], dtype=float)
+        region[name] = info
+        elapsed[name] = time.perf_counter() - t0
+    return RobustnessResult(
+        controllers=tuple(ctrls),
+        metrics=metrics,
+        region=region,
+        n_paths=int(n_paths),
+        n_errors=len(errors),
+        paths=params,
+        errors=errors,
+        seed=int(seed),
+        elapsed=elapsed,
+    )
+
+
+def _region_measures(designs: FamilyDesigns, name: str, res, box):
+    """How often, how long and how far runs leave a design's certified region."""
+    e = res.e
+    t = res.t
+    box_out = (np.abs(e) > box).any(axis=-1)  # (K, N)
+    box_left = float(box_out.any(axis=0).mean())
+    if name not in designs.designs:
+        # no certificate: the error box of the fuzzy designs is the only region to compare with
+        return {
+            "certified": False,
+            "start_inside": None,
+            "left": None,
+            "time_outside": None,
+            "max_level_ratio": None,
+            "premise_outside": None,
+            "max_premise_excursion": None,
+            "box_left": box_left,
+        }, np.full(e.shape[1], np.nan)
+    d = designs.designs[name]
+    model = designs.models[name]
+    outer = model.outer if isinstance(model, IT2TSModel) else model
+    c = certified_region(d.P, box).level
+    V = np.einsum("kna,ab,knb->kn", e, d.P, e)
+    z = np.stack([res.omega_R, res.v_R * sinc(e[..., 2]), e[..., 1], e[..., 0]], axis=-1)
+    low, high = outer.low, outer.high
+    width = high - low
+    excess = np.maximum(np.maximum(low - z, z - high), 0.0) / width  # (K, N, p)
+    slack = 1e-12
+    prem_out = (excess > slack).any(axis=-1)
+    outside = (V > c * (1 + 1e-12)) | prem_out
+    dt = np.diff(t)
+    time_out = np.sum(0.5 * (outside[1:] + outside[:-1]) * dt[:, None], axis=0)
+    info = {
+        "certified": True,
+        "level": float(c),
+        "start_inside": float(np.mean(V[0] <= c * (1 + 1e-12))),
+        "left": float(outside.any(axis=0).mean()),
+        "time_outside": _quantiles(time_out),
+        "max_level_ratio": float(np.max(V / c)),
+        "median_max_level_ratio": float(np.median(np.max(V / c, axis=0))),
+        "premise_outside": float(prem_out.any(axis=0).mean()),
+        "max_premise_excursion": {
+            n: float(excess[..., j].max()) for j, n in enumerate(outer.names)
+        },
+        "box_left": box_left,
+    }
+    return info, time_out
+
+
+def _quantile_inf(values, qs) -> np.ndarray:
+    """Linear quantiles that also accept ``inf`` (a quantile next to an ``inf`` is ``inf``)."""
+    v = np.sort(np.asarray(values, dtype=float))
+    pos = np.asarray(qs, dtype=float) * (v.size - 1)
+    lo = np.floor(pos).astype(int)
+    hi = np.ceil(pos).astype(int)
+    w = pos - lo
+    with np.errstate(invalid="ignore"):
+        lin = v[lo] + w * (v[hi] - v[lo])
+    return np.where(np.isinf(v[hi]) | np.isinf(v[lo]), np.where(w > 0, v[hi], v[lo]), lin)
+
+
+def _finite_or_none(obj):
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite_or_none(v) for v in obj]
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+def _quantiles(v) -> dict:
+    v = np.asarray(v, dtype=float)
+    qs = np.quantile(v, _QUANTILES)
+    out = {f"q{int(q * 100):02d}": float(x) for q, x in zip(_QUANTILES, qs)}
+    out.update(mean=float(v.mean()), max=float(v.max()), fraction_nonzero=float(np.mean(v > 0)))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# feasibility map
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FeasibilityMap:
+    """Feasibility and best decay rate of the LMIs as the uncertainty set grows.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One per scale factor: ``factor``, ``intervals``, outer premise ranges, and per design
+        (``type2``, ``type1-family``) ``feasible`` (certified at the required decay rate),
+        ``best_decay`` [1/s] (None when nothing is certified) and ``status``; ``cusp`` when the
+        family contains a path with a cusp (no model exists).
+    required_decay : float
+        Decay rate a design must certify to count as feasible [1/s] (0: stability).
+    matching : str
+    """
+
+    rows: list
+    required_decay: float
+    matching: str
+    elapsed: float = 0.0
+    decay_bounds: tuple = _MAP_DECAY_BOUNDS
+    decay_tol: float = _MAP_DECAY_TOL
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form."""
+        return {
+            "required_decay": self.required_decay,
+            "matching": self.matching,
+            "decay_bounds": list(self.decay_bounds),
+            "decay_tol": self.decay_tol,
+            "rows": self.rows,
+            "elapsed_seconds": self.elapsed,
+        }
+
+    def largest_feasible(self, design: str = "type2") -> float | None:
+        """Largest factor whose ``design`` was feasible (None if none was)."""
+        ok = [r["factor"] for r in self.rows if r.get(design, {}).get("feasible")]
+        return max(ok) if ok else None
+
+
+def feasibility_map(
+    uncertainty: UncertaintySet,
+    factors=DEFAULT_FACTORS,
+    *,
+    box,
+    n_grid: int = 5,
+    weight_m: float = 0.5,
+    required_decay: float = 0.0,
+    relaxation: str = "tanaka-wang",
+    matching: str = "membership-dependent",
+    type1: bool = True,
+    decay_bounds=_MAP_DECAY_BOUNDS,
+    decay_tol: float = _MAP_DECAY_TOL,
+) -> FeasibilityMap:
+    """Grow ``uncertainty`` about its centre and test the type-2 (and type-1 family) LMIs.
+
+    For each factor the set is scaled, sampled on ``n_grid`` points per parameter, its outer
+    bounds refined, and the largest certified decay rate searched by bisection in ``[0, 2]``
+    (tolerance 0.05).  A design is feasible when it certifies ``required_decay``.
+
+    Returns
+    -------
+    FeasibilityMap
+    """
+    t_start = time.perf_counter()
+    box = check_box(box)
+    s_lo = float(sinc(box[2]))
+    rows = []
+    dk = {
+        "objective": "max-decay",
+        "tol": float(decay_tol),
+        "max_decay_bounds": tuple(decay_bounds),
+        "fallback": None,
+    }
+    for f in factors:
+        us = uncertainty.scaled(f)
+        row: dict = {"factor": float(f), "intervals": {k: list(v) for k, v in us.intervals.items()}}
+        try:
+            fam = us.family(n_grid=n_grid)
+            outer = us.outer_extremes(n_grid=n_grid)
+        except PathError as exc:
+            row.update(cusp=True, message=str(exc))
+            for name in ("type2", "type1-family"):
+                row[name] = {"feasible": False, "best_decay": None, "status": "no model (cusp)"}
+            rows.append(row)
+            continue
+        model = robot_it2_model(
+            fam.premise_ranges(box=box),
+            box=box,
+            outer={
+                "omega_R": (outer["omega_R_min"], outer["omega_R_max"]),
+                "v_R sinc(e_theta)": (outer["v_R_min"] * s_lo, outer["v_R_max"]),
+            },
+        )
+        row["cusp"] = False
+        row["omega_R"] = [outer["omega_R_min"], outer["omega_R_max"]]
+        row["v_R"] = [outer["v_R_min"], outer["v_R_max"]]
+        d2 = synthesize_it2(
+            model, matching=matching, relaxation=relaxation, weight_m=weight_m, scaling=box, **dk
+        )
+        row["type2"] = _map_entry(d2, required_decay)
+        if type1:
+            d1 = synthesize(model.outer, conditions=relaxation, scaling=box, diagnose=False, **dk)
+            row["type1-family"] = _map_entry(d1, required_decay)
+        rows.append(row)
+    return FeasibilityMap(
+        rows=rows,
+        required_decay=float(required_decay),
+        matching=matching,
+        elapsed=time.perf_counter() - t_start,
+        decay_bounds=tuple(float(b) for b in decay_bounds),
+        decay_tol=float(decay_tol),
+    )
+
+
+def _map_entry(d, required: float) -> dict:
+    best = d.decay_rate if d.certified else None
+    return {
+        "feasible": bool(best is not None and best >= required),
+        "best_decay": best,
+        "status": d.status if d.certified or d.status != "optimal" else "uncertified",
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# the study's section
+# --------------------------------------------------------------------------------------------
+
+
+def _uncertainty_from_config(ctx) -> UncertaintySet:
+    cfg = ctx.config["type2"]
+    try:
+        intervals = {"x_i": tuple(cfg["x_i"]), "y_i": tuple(cfg["y_i"])}
+    except (KeyError, TypeError) as exc:
+        raise ConfigError(f"[type2]: x_i and y_i must be [low, high] in metres ({exc})") from exc
+    ref = ctx.reference
+    nominal = None
+    if ref.curve.degree == 3 and isinstance(ref.time_law, FixedDuration):
+        nominal = nominal_parameters(ref.curve, duration=ref.duration)
+    label = (
+        f"start point x_i in [{intervals['x_i'][0]:g}, {intervals['x_i'][1]:g}] m, "
+        f"y_i in [{intervals['y_i'][0]:g}, {intervals['y_i'][1]:g}] m"
+    )
+    if nominal is None:
+        return UncertaintySet(intervals, label=label)
+    return UncertaintySet(intervals, nominal=nominal, label=label)
+
+
+def robustness_section(
+    ctx,
+    *,
+    factors=DEFAULT_FACTORS,
+    pole_radius: float | None = DEFAULT_POLE_RADIUS,
+    max_decay: bool = True,
+    map_type1: bool = False,
+):
+    """The type-2 design, the robustness study and the feasibility map, as report sections.
+
+    Adds ``ctx.results["designs"]["type2"]`` (with the IT2 fields: footprint bounds, the
+    matching condition and its theorem, ratio bounds), ``ctx.results["robustness"]`` (designs,
+    distributions, certified-region exits, comparison, verdict, feasibility map, timings),
+    registers the IT2 controller as ``ctx.controllers["type2"]`` when it is configured and
+    certified, and returns a list of `fuzzypdc.report.html.Section`.
+
+    Parameters
+    ----------
+    ctx : fuzzypdc.study.runner.StudyContext
+        Uses ``config["type1"]`` (shared objective and error box), ``config["type2"]``
+        (``x_i``, ``y_i``, ``n_grid``, ``weight_m``), ``config["robustness"]`` (``n_paths``,
+        ``n_errors``, ``seed``), ``config["classical"]``, ``reference``, ``robot``, ``e0``,
+        ``dt``.
+    factors : sequence of float, keyword-only
+        Scale factors of the feasibility map (default `DEFAULT_FACTORS`).
+    pole_radius : float or None, keyword-only
+        Shared pole disc of the three designs (see `design_family_controllers`).
+    max_decay : bool, keyword-only
+        Also report each design's largest certified decay rate.
+    map_type1 : bool, keyword-only
+        Also map the type-1 design on the outer bounds (doubles the map's time).
+
+    Returns
+    -------
+    list of fuzzypdc.report.html.Section
+    """
+    from fuzzypdc.report.html import Section, Table
+    from fuzzypdc.report.plots.type2 import (
+        plot_envelopes,
+        plot_feasibility_map,
+        plot_it2_memberships,
+        plot_metric_boxes,
+    )
+
+    t_all = time.perf_counter()
+    cfg2, cfgr = ctx.config["type2"], ctx.config["robustness"]
+    box, options = type1_options_from_config(ctx.config["type1"])
+    uncertainty = _uncertainty_from_config(ctx)
+    fd = design_family_controllers(
+        ctx.reference,
+        uncertainty,
+        e0=ctx.e0,
+        box=box,
+        options=options,
+        n_grid=int(cfg2["n_grid"]),
+        weight_m=float(cfg2["weight_m"]),
+        # the map's row at factor 1 is the same model and condition: take its best decay rates
+        max_decay=(
+            (("type1-nominal", "type1-family") if 1.0 in tuple(factors) else True)
+            if max_decay
+            else ()
+        ),
+        pole_radius=pole_radius,
+    )
+    d2 = fd.designs["type2"]
+    model2 = fd.models["type2"]
+    entry = d2.summary()
+    entry["max_decay_rate"] = fd.max_decay.get("type2")
+    entry["uncertainty"] = uncertainty.to_dict()
+    entry["n_grid"] = int(cfg2["n_grid"])
+    entry["outer_extremes"] = fd.outer
+    entry["box"] = box.tolist()
+    if d2.certified:
+        cert, ratio = certify_it2(d2, model2)
+        entry["independent_check"] = {"lmi": cert.passed, "ratio": ratio.passed}
+        region = certified_region(d2.P, box)
+        entry["certified_region"] = {
+            "level": region.level,
+            "binding_state": region.binding,
+            "semi_axes": region.semi_axes().tolist(),
+        }
+        entry["certified_for_start"] = bool(region.contains(ctx.e0))
+        entry["poles"] = closed_loop_poles(model2.outer, d2.F).summary()
+        ref_ok = _reference_inside(ctx.reference, model2.outer)
+        entry["reference_inside_outer_bounds"] = ref_ok
+        if "type2" in ctx.config["controllers"]["names"]:
+            ctx.controllers["type2"] = fd.controller("type2", label="type2")
+            ctx.extra.setdefault("controller_info", {})["type2"] = {
+                "design": "type2",
+                "certified_design": True,
+                "certified_for_start": bool(region.contains(ctx.e0)) and ref_ok,
+                "matching_condition": d2.matching,
+            }
+    ctx.results.setdefault("designs", {})["type2"] = entry
+    ctx.designs["type2"] = d2
+    t_design = time.perf_counter() - t_all
+
+    classical = ClassicalController(**ctx.config.get("classical", {}))
+    t0 = time.perf_counter()
+    rr = robustness_study(
+        fd,
+        n_paths=int(cfgr["n_paths"]),
+        n_errors=int(cfgr["n_errors"]),
+        seed=int(cfgr["seed"]),
+        robot=ctx.robot,
+        dt=ctx.dt,
+        classical=classical,
+    )
+    t_study = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fmap = feasibility_map(
+        uncertainty,
+        factors,
+        box=box,
+        n_grid=int(cfg2["n_grid"]),
+        weight_m=float(cfg2["weight_m"]),
+        required_decay=float(options.get("decay_rate", 0.0)),
+        relaxation=fd.options["conditions"]
+        if fd.options["conditions"] in ("tanaka-wang", "tuan")
+        else "tanaka-wang",
+        type1=map_type1,
+    )
+    t_map = time.perf_counter() - t0
+    if max_decay:
+        for r in fmap.rows:
+            if r["factor"] == 1.0:
+                fd.max_decay["type2"] = r["type2"]["best_decay"]
+        entry["max_decay_rate"] = fd.max_decay.get("type2")
+    ctx.results["robustness"] = {
+        "uncertainty": uncertainty.to_dict(),
+        "designs": fd.summary(),
+        "shared_objective": _jsonable(fd.options),
+        "study": rr.to_dict(),
+        "feasibility_map": fmap.to_dict(),
+        "timings": {
+            "designs": t_design,
+            "design_steps": fd.timings,
+            "study": t_study,
+            "feasibility_map": t_map,
+            "total": time.perf_counter() - t_all,
+        },
+    }
+
+    # -- figures -------------------------------------------------------------------------
+    envelopes = {}
+    for key in ("headings", "handles"):
+        envelopes[PAPER_FAMILIES[key].label] = PAPER_FAMILIES[key].family(n_grid=7).envelope()
+    envelopes[uncertainty.label] = uncertainty.family(n_grid=7).envelope()
+    nominal_sample = ctx.reference.sample(np.linspace(0, ctx.reference.duration, 401))
+    figs_design = [
+        ctx.figure(
+            plot_envelopes(envelopes, nominal=nominal_sample),
+            "type2_uncertainty_profiles",
+            "Uncertainty profiles: pointwise min-max envelopes of v_R(t) and omega_R(t) over "
+            "each family (7 points per uncertain parameter), the studied path in black.",
+        ),
+        ctx.figure(
+            plot_it2_memberships(model2),
+            "type2_memberships",
+            "Interval type-2 memberships of the moving premises (the paper's 'E' and 'F'): "
+            "lower and upper grades with the footprint shaded, the plant's exact outer-bound "
+            "grade dashed.",
+        ),
+    ]
+    figs_study = [
+        ctx.figure(
+            plot_metric_boxes(rr.metrics, STUDY_METRICS, controllers=rr.controllers),
+            "robustness_boxplots",
+            f"Distributions over {rr.n_paths} random paths of the family x {rr.n_errors} "
+            "initial errors (box: quartiles, whiskers: 5-95 %).",
+        ),
+        ctx.figure(
+            plot_feasibility_map(fmap),
+            "type2_feasibility_map",
+            "Best certified decay rate as the start-point box grows about its centre "
+            "(hollow markers: not certified / infeasible).",
+        ),
+    ]
+
+    # -- tables --------------------------------------------------------------------------
+    summ = fd.summary()
+    design_rows = [
+        [
+            name,
+            s["condition"],
+            s["objective"],
+            "yes" if s["certified"] else f"no ({s['status']})",
+            s["cost_bound"],
+            s["max_decay_rate"],
+            s.get("e0_in_certified_region"),
+            f"[{s['premise_bounds'][0][0]:.4g}, {s['premise_bounds'][0][1]:.4g}]",
+            f"[{s['premise_bounds'][1][0]:.4g}, {s['premise_bounds'][1][1]:.4g}]",
+        ]
+        for name, s in summ.items()
+    ]
+    t_designs = ctx.table(
+        Table(
+            "Designs of the robustness study (one shared objective)",
+            [
+                "design",
+                "condition",
+                "objective",
+                "certified",
+                "cost bound",
+                "best decay rate [1/s]",
+                "e0 in certified region",
+                "omega_R bounds [rad/s]",
+                "v_R sinc bounds [m/s]",
+            ],
+            design_rows,
+        ),
+        "type2_designs",
+    )
+    study_rows = []
+    for c in rr.controllers:
+        reg = rr.region[c]
+        tout = reg["time_outside"]
+        study_rows.append(
+            [
+                c,
+                rr.median(c, "ise"),
+                rr.median(c, "iae"),
+                rr.median(c, "effort"),
+                rr.median(c, "tv_v"),
+                rr.median(c, "tv_omega"),
+                rr.median(c, "peak_wheel_acceleration"),
+                None if tout is None else tout["q50"],
+                None if reg["left"] is None else 100 * reg["left"],
+                None if reg["start_inside"] is None else 100 * reg["start_inside"],
+                None if reg["premise_outside"] is None else 100 * reg["premise_outside"],
+                100 * reg["box_left"],
+            ]
+        )
+    t_study_tab = ctx.table(
+        Table(
+            f"Robustness over {rr.n_paths} x {rr.n_errors} runs: medians, and certified-region "
+            "exits",
+            [
+                "controller",
+                "ISE",
+                "IAE",
+                "effort",
+                "TV(v) [m/s]",
+                "TV(omega) [rad/s]",
+                "peak wheel acc. [rad/s^2]",
+                "time outside certified [s]",
+                "runs leaving certified [%]",
+                "runs starting inside [%]",
+                "runs with premises outside bounds [%]",
+                "runs leaving error box [%]",
+            ],
+            study_rows,
+        ),
+        "robustness",
+    )
+    map_rows = []
+    with_t1 = any("type1-family" in r for r in fmap.rows)
+    for r in fmap.rows:
+        iv = r["intervals"]
+        row = [
+            r["factor"],
+            f"[{iv['x_i'][0]:.3g}, {iv['x_i'][1]:.3g}] x [{iv['y_i'][0]:.3g}, {iv['y_i'][1]:.3g}]"
+            if "x_i" in iv and "y_i" in iv
+            else str(iv),
+            "cusp" if r["cusp"] else f"[{r['omega_R'][0]:.4g}, {r['omega_R'][1]:.4g}]",
+            "yes" if r["type2"]["feasible"] else f"no ({r['type2']['status']})",
+            r["type2"]["best_decay"],
+        ]
+        if with_t1:
+            t1 = r.get("type1-family", {})
+            row += [
+                "yes" if t1.get("feasible") else f"no ({t1.get('status')})",
+                t1.get("best_decay"),
+            ]
+        map_rows.append(row)
+    header = [
+        "factor",
+        "start-point box [m]",
+        "omega_R range [rad/s]",
+        "type-2 feasible",
+        "type-2 best decay [1/s]",
+    ] + (["type-1 family feasible", "type-1 family best decay [1/s]"] if with_t1 else [])
+    t_map_tab = ctx.table(
+        Table(
+            "Feasibility map: the start-point box scaled about its centre (required decay rate "
+            f"{fmap.required_decay:g} 1/s)",
+            header,
+            map_rows,
+        ),
+        "type2_feasibility",
+    )
+
+    verdict_text = _closing_note(rr)
+    fp = model2.footprint()
+    foot = "; ".join(
+        f"{p['name']}: a in [{p['a_min']:.4g}, {p['a_max']:.4g}], b in [{p['b_min']:.4g}, "
+        f"{p['b_max']:.4g}]"
+        for p in fp
+        if not p["type1"]
+    )
+    rho = d2.ratio.rho if d2.ratio is not None else None
+    design_par = (
+        f"The family: {uncertainty.label}, the rest of the path as the studied one, sampled on "
+        f"{int(cfg2['n_grid'])} points per parameter; outer bounds refined over the continuous "
+        f"box. Footprint of the moving premises: {foot}. Vertex matrices on the outer bounds "
+        "(exact for every path of the family); the plant's exact grade on those bounds lies "
+        "inside the footprint (proved in fuzzypdc.synthesis.it2 and tested). The controller blends "
+        f"normalised lower and upper firing strengths with m = {fd.weight_m:g}. "
+        f"Certificate: {d2.matching} (imperfect premise matching, Lam and Narimani 2009; Lam "
+        "and Seneviratne 2008): Gamma_ij - Y_i < 0 for all i, j and the "
+        f"{d2.relaxation} conditions on T_ij = rho_j Gamma_ij + (1 - rho_j) Y_i, valid because "
+        "the controller's weights satisfy k_j >= rho_j w_j"
+        + (f" with rho_j in [{rho.min():.3f}, {rho.max():.3f}]" if rho is not None else "")
+        + f". Status: {d2.status}; {d2.message}"
+    )
+    shared = (
+        f"All three fuzzy designs use the study's type-1 objective ({options.get('objective')}, "
+        f"conditions {fd.options['conditions']}"
+        + (f", decay rate {options['decay_rate']:g} 1/s" if "decay_rate" in options else "")
+        + ")"
+        + (
+            f" and the same pole disc |s| <= {pole_radius:g} 1/s for the local loops (without "
+            "it the type-2 cost optimum uses e_x gains of several thousand 1/s, which neither "
+            "a robot's motors nor RK4 at this step follow); fastest local pole of each design: "
+            + ", ".join(f"{n} {v:.3g} 1/s" for n, v in _fastest_poles(fd).items())
+            if pole_radius is not None
+            else ""
+        )
+        + ". Each is solved as stated and, if that answer is not certified, again in the state "
+        "scaled by the error box (conditioning only), and checked unscaled with numpy. The nominal "
+        "type-1 design is certified only for the nominal path's premise ranges: on the family "
+        "its premises leave its bounds, which the region columns count."
+    )
+    sections = [
+        Section(
+            "Interval type-2 design for a family of paths",
+            paragraphs=[design_par, shared],
+            tables=[t_designs],
+            figures=figs_design,
+        ),
+        Section(
+            "Robustness over the path family",
+            verdict=verdict_text,
+            paragraphs=[
+                f"{rr.n_paths} paths drawn uniformly (seed {rr.seed}) from the start-point box "
+                f"and {rr.n_errors} initial errors each (the paper's e0 and seeded draws in half "
+                "the error box), simulated in one batched call per controller with RK4 at "
+                f"dt = {ctx.dt:g} s. A run is outside its certified region when V = e' P e "
+                "exceeds the level of the largest level set inside the error box, or when a "
+                "premise leaves the bounds of the controller's T-S model; the classical "
+                "controller has no certificate, only the error-box column applies to it.",
+                "Caveat: a cost bound from the single initial error e0 does not pin the gains "
+                "down in directions e0 does not excite, so designs with the same certified "
+                "bound can differ in gains, and the effort and smoothness columns describe the "
+                "solutions the solver returned as much as the method (the pole disc bounds "
+                "them). The runs cluster by initial error, so a median can fall between two "
+                "clusters; the paired rates in the verdict (same path, same e0) are the more "
+                "robust comparison.",
+                f"Study {t_study:.1f} s, feasibility map {t_map:.1f} s, designs {t_design:.1f} s.",
+            ],
+            tables=[t_study_tab, t_map_tab],
+            figures=figs_study,
+        ),
+    ]
+    ctx.results["robustness"]["closing_note"] = verdict_text
+    return sections
+
+
+def _fastest_poles(fd: FamilyDesigns) -> dict:
+    out = {}
+    for name, d in fd.designs.items():
+        if d.certified:
+            model = fd.models[name]
+            outer = model.outer if isinstance(model, IT2TSModel) else model
+            out[name] = float(np.abs(closed_loop_poles(outer, d.F).local).max())
+    return out
+
+
+def _reference_inside(reference, outer: TSModel) -> bool:
+    s = reference.summary()
+    return bool(
+        s["omega_R_min"] >= outer.low[0] - 1e-9
+        and s["omega_R_max"] <= outer.high[0] + 1e-9
+        and s["v_R_max"] <= outer.high[1] + 1e-9
+    )
+
+
+_LABELS = {
+    "ise": "ISE",
+    "iae": "IAE",
+    "effort": "control effort",
+    "tv_v": "TV(v)",
+    "tv_omega": "TV(omega)",
+    "peak_wheel_acceleration": "peak wheel acceleration",
+    "settling_time": "settling time",
+    "time_outside_certified": "time outside the certified region",
+}
+
+
+def _closing_note(rr: RobustnessResult) -> str:
+    """The closing statement: does type-2 beat both type-1 designs and the classical one?"""
+    if "type2" not in rr.controllers:
+        return "No certified type-2 design, so the comparison could not be made."
+    comp = rr.comparison("type2")
+    v = rr.verdict("type2")
+    others = [c for c in rr.controllers if c != "type2"]
+    parts = []
+    for m in STUDY_METRICS:
+        med = comp[m]["median"]
+        if med["type2"] is None:
+            continue
+        vals = ", ".join(f"{c} {med[c]:.4g}" for c in others if med[c] is not None)
+        parts.append(f"{_LABELS[m]}: type2 {med['type2']:.4g} vs {vals}")
+    everyone = all(
+        all(comp[m].get("target_beats", {}).get(c) for c in others)
+        for m in ("ise", "effort", "tv_v", "tv_omega")
+        if comp[m]["median"]["type2"] is not None
+    )
+    head = (
+        "Type-2 beats both type-1 designs and the classical controller on this family"
+        if everyone
+        else "Type-2 does not beat every other controller on this family"
+    )
+    wins = ", ".join(_LABELS[m] for m in v["beats_all_on"]) or "none of the metrics"
+    losses = "; ".join(
+        f"{_LABELS[m]} (behind {', '.join(cs)})" for m, cs in v["does_not_beat"].items() if cs
+    )
+    paired = []
+    for m in ("ise", "effort", "tv_v", "tv_omega", "peak_wheel_acceleration"):
+        rates = comp[m].get("paired_win_rate", {})
+        txt = ", ".join(f"{100 * r:.0f} % vs {c}" for c, r in rates.items() if r is not None)
+        if txt:
+            paired.append(f"{_LABELS[m]} {txt}")
+    return (
+        f"{head}: lower median than all of them on {wins}"
+        + (f"; not on {losses}" if losses else "")
+        + ". Medians: "
+        + "; ".join(parts)
+        + ". Runs (same path and e0) where type-2 is lower: "
+        + "; ".join(paired)
+        + "."
+    )
+
+
+def _jsonable(d: dict) -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, np.ndarray):
+            v = v.tolist()
+        elif isinstance(v, Disc):
+            v = {"type": "Disc", "q": v.q, "rho": v.rho}
+        out[k] = v
+    return out

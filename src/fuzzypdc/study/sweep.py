@@ -1,0 +1,1190 @@
+"""Parameter sweeps that scale out: a local process pool by default, a Dask cluster when given.
+
+A sweep is a grid or a seeded random sample over named parameters.  Each point is one call of a
+*point function* (a design, a batch of simulations, anything that returns a JSON-able dict).
+Every finished point is appended at once to a JSON-lines file (flushed and fsynced), so an
+interrupted sweep resumes where it stopped and loses no finished point.
+
+Point functions
+---------------
+A point function takes keyword arguments (the swept parameters and the ``fixed`` ones) and returns
+a dict of JSON-able values (numbers, strings, bools, None, lists, dicts; numpy scalars and arrays
+are converted).  A raised exception or a non-finite number in the result makes the point an
+``"error"`` record; the sweep goes on.  Register one by name::
+
+    from fuzzypdc.study.sweep import register_point
+
+    @register_point("design")
+    def design_point(*, v_R_max: float, omega_R_max: float) -> dict:
+        ...
+
+or name it in the config by import path, ``point = "mypackage.mymodule:my_function"``, so user
+code can be swept without registering.  The function must be defined at module level (it is sent
+to worker processes by reference); on a remote Dask cluster its module must be importable on the
+workers.  A fuzzypdc module that registers a point adds its name to ``_POINT_PROVIDERS`` so that
+the name resolves without the user importing that module first.
+
+Config (TOML), strict keys::
+
+    name = "toy-grid"
+    point = "toy"                 # a registered name or "module:function"
+
+    [grid]                        # or [random] with n_samples and seed
+    x = [0.0, 0.5, 1.0]
+    y = [-1.0, 0.0, 1.0]
+
+    [fixed]                       # constant keyword arguments of every point
+    sleep = 0.0
+
+A random sweep replaces ``[grid]`` by ``[random]`` with ``param = [low, high]`` (uniform) and the
+top-level keys ``n_samples`` and ``seed``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import inspect
+import itertools
+import json
+import logging
+import math
+import multiprocessing
+import os
+import pickle
+import signal
+import socket
+import time
+import tomllib
+import traceback
+import warnings
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
+from concurrent.futures import wait as _futures_wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fuzzypdc.errors import ConfigError, InfeasibleLMIError, InvalidInputError
+
+__all__ = [
+    "SweepSpec",
+    "SweepPoint",
+    "SweepResult",
+    "register_point",
+    "registered_points",
+    "resolve_point",
+    "run_sweep",
+    "read_records",
+    "toy_point",
+]
+
+#: Keys accepted at the top level of a sweep config.
+CONFIG_KEYS = ("name", "point", "grid", "random", "n_samples", "seed", "fixed")
+
+#: Keys of one JSON-lines record, in the order they are written.
+RECORD_KEYS = ("id", "index", "params", "status", "result", "error", "duration", "worker")
+
+#: Lines of traceback kept in an error record (the tail, where the cause is).
+TRACEBACK_TAIL_LINES = 25
+
+#: Registered point names -> module whose import registers them.  A fuzzypdc module that
+#: registers a point function adds one line here, e.g. ``"design": "fuzzypdc.ts.analysis"``.
+_POINT_PROVIDERS: dict[str, str] = {
+    "design": "fuzzypdc.study.points",
+    "montecarlo": "fuzzypdc.study.points",
+}
+
+_REGISTRY: dict[str, Callable[..., dict]] = {}
+
+
+# --------------------------------------------------------------------------------------------
+# Registry
+# --------------------------------------------------------------------------------------------
+
+
+def register_point(name: str) -> Callable[[Callable[..., dict]], Callable[..., dict]]:
+    """Register a point function under ``name`` (decorator).
+
+    Parameters
+    ----------
+    name : str
+        The name used as ``point = "<name>"`` in a sweep config.  It may not contain ``":"``
+        (reserved for ``module:function`` import paths).
+
+    Returns
+    -------
+    decorator : callable
+        Registers the function and returns it unchanged.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``name`` is empty, contains ``":"``, or is already taken by a different function.
+    """
+    if not isinstance(name, str) or not name or ":" in name:
+        raise InvalidInputError(
+            f"register_point: expected a non-empty name without ':' but found {name!r}"
+        )
+
+    def decorator(fn: Callable[..., dict]) -> Callable[..., dict]:
+        old = _REGISTRY.get(name)
+        # Re-importing a module (spawned workers, reloads) registers the same function again.
+        if old is not None and _qualified_name(old) != _qualified_name(fn):
+            raise InvalidInputError(
+                f"register_point: the name {name!r} is already taken by {_qualified_name(old)}; "
+                f"choose another name for {_qualified_name(fn)}"
+            )
+        _REGISTRY[name] = fn
+        return fn
+
+    return decorator
+
+
+def registered_points() -> list[str]:
+    """Names of the registered point functions (known providers included), sorted."""
+    return sorted(set(_REGISTRY) | set(_POINT_PROVIDERS))
+
+
+def resolve_point(point: str) -> Callable[..., dict]:
+    """Return the point function named ``point``: a registered name or ``"module:function"``.
+
+    Raises
+    ------
+    ConfigError
+        If the name is not registered or the import path does not lead to a callable.
+    """
+    if ":" in point:
+        module_name, _, attr = point.partition(":")
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ConfigError(
+                f"point {point!r}: cannot import module {module_name!r} ({exc}); "
+                "check the spelling and that the module is on the Python path"
+            ) from exc
+        fn: Any = module
+        for part in attr.split("."):
+            fn = getattr(fn, part, None)
+        if not callable(fn):
+            raise ConfigError(f"point {point!r}: module {module_name!r} has no callable {attr!r}")
+        return fn
+    if point not in _REGISTRY and point in _POINT_PROVIDERS:
+        importlib.import_module(_POINT_PROVIDERS[point])
+    if point not in _REGISTRY:
+        raise ConfigError(
+            f"point {point!r}: not a registered point function; registered: "
+            f"{', '.join(registered_points())}; or give an import path 'module:function'"
+        )
+    return _REGISTRY[point]
+
+
+# --------------------------------------------------------------------------------------------
+# Spec
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One point of a sweep.
+
+    Attributes
+    ----------
+    index : int
+        Position in the sweep (grid order, last parameter fastest; or sample number).
+    id : str
+        ``"p<index>-<hash>"``, the hash covering the point function, the parameters and the
+        fixed arguments, so that a resume against a changed config is detected.
+    params : dict
+        The swept parameters of this point.
+    """
+
+    index: int
+    id: str
+    params: dict
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What to sweep: a point function over a grid or a seeded random sample.
+
+    Parameters
+    ----------
+    name : str
+        A label for progress bars and summaries.
+    point : str
+        A registered point-function name (``"toy"``, ...) or ``"module:function"``.
+    grid : dict of str to list, optional
+        Values of each parameter; the points are the Cartesian product (last key fastest).
+    random : dict of str to [low, high], optional
+        Uniform ranges; needs ``n_samples`` and ``seed``.  Exactly one of ``grid`` and
+        ``random`` is given.
+    n_samples : int, optional
+        Number of random points.
+    seed : int, optional
+        Seed of ``numpy.random.default_rng``; the same seed gives the same points, and a larger
+        ``n_samples`` with the same seed extends the sample (the first points are unchanged).
+    fixed : dict, optional
+        Constant keyword arguments passed to every point.
+    source : str, keyword-only
+        Where the values came from (a file name), used in error messages.
+
+    Raises
+    ------
+    ConfigError
+        On a bad value; the message names the key.
+    """
+
+    name: str
+    point: str
+    grid: dict[str, list] | None = None
+    random: dict[str, list[float]] | None = None
+    n_samples: int | None = None
+    seed: int | None = None
+    fixed: dict[str, Any] = field(default_factory=dict)
+    source: str = field(default="SweepSpec", kw_only=True, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _validate_spec(self, self.source)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "<dict>") -> SweepSpec:
+        """Build a spec from a mapping with the config keys, refusing unknown keys.
+
+        Parameters
+        ----------
+        data : mapping
+            Keys among ``CONFIG_KEYS``.
+        source : str
+            Where the mapping came from, for messages (a file name).
+        """
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{source}: expected a table of sweep keys but found {data!r}")
+        unknown = sorted(set(data) - set(CONFIG_KEYS))
+        if unknown:
+            raise ConfigError(
+                f"{source}: unknown key(s) {', '.join(map(repr, unknown))}; "
+                f"accepted keys: {', '.join(CONFIG_KEYS)}"
+            )
+        for key in ("name", "point"):
+            if key not in data:
+                raise ConfigError(f"{source}: missing required key {key!r}")
+        kwargs = {k: data[k] for k in CONFIG_KEYS if k in data}
+        return cls(**kwargs, source=source)
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike) -> SweepSpec:
+        """Read a sweep config from a TOML file (see the module docstring for the format).
+
+        Raises
+        ------
+        ConfigError
+            If the file cannot be read or parsed, has an unknown key or a bad value; the message
+            names the file and the key.
+        """
+        path = Path(path)
+        try:
+            with path.open("rb") as fh:
+                data = tomllib.load(fh)
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read the sweep config ({exc})") from exc
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{path}: not valid TOML ({exc})") from exc
+        return cls.from_dict(data, source=str(path))
+
+    @property
+    def parameters(self) -> list[str]:
+        """Names of the swept parameters, in config order."""
+        return list((self.grid if self.grid is not None else self.random) or {})
+
+    def points(self) -> list[SweepPoint]:
+        """All points of the sweep, with stable ids."""
+        if self.grid is not None:
+            names = list(self.grid)
+            combos: Iterable[tuple] = itertools.product(*(self.grid[n] for n in names))
+            params_list = [dict(zip(names, combo)) for combo in combos]
+        else:
+            assert self.random is not None and self.n_samples is not None  # validated
+            names = list(self.random)
+            low = np.array([self.random[n][0] for n in names], dtype=float)
+            high = np.array([self.random[n][1] for n in names], dtype=float)
+            rng = np.random.default_rng(self.seed)
+            values = rng.uniform(low, high, size=(self.n_samples, len(names)))
+            params_list = [{n: float(v) for n, v in zip(names, row)} for row in values]
+        return [
+            SweepPoint(index=i, id=self._point_id(i, params), params=params)
+            for i, params in enumerate(params_list)
+        ]
+
+    def _point_id(self, index: int, params: dict) -> str:
+        payload = json.dumps(
+            {"point": self.point, "params": params, "fixed": self.fixed},
+            sort_keys=True,
+            separators=(",", ":"),
+        )
+        digest = hashlib.sha256(payload.encode()).hexdigest()[:12]
+        return f"p{index:05d}-{digest}"
+
+
+# --------------------------------------------------------------------------------------------
+# Result
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """The records of a sweep and how the run went.
+
+    Attributes
+    ----------
+    records : list of dict
+        One record per point (the latest one when a point was rerun), sorted by ``index``.  Keys:
+        ``id, index, params, status ("ok" or "error"), result (dict or None), error (None or
+        {"type", "message", "traceback"}), duration [s], worker ("host:pid" or None)``.
+    n_points : int
+        Points of the sweep.
+    n_ok, n_failed : int
+        Records with status ``"ok"`` / ``"error"`` (resumed ones included).
+    n_run : int
+        Points computed by this call.
+    n_skipped : int
+        Points found finished in the output file and not recomputed.
+    n_remaining : int
+        Points not run (``max_points`` reached).
+    elapsed : float  [s]
+        Wall time of this call, pool or cluster start-up included.
+    points_per_second : float  [1/s]
+        ``n_run / elapsed``.
+    out_path : Path
+        The JSON-lines file.
+    backend : str
+        ``"pool"``, ``"dask-local"`` or the scheduler address.
+    """
+
+    records: list[dict]
+    n_points: int
+    n_ok: int
+    n_failed: int
+    n_run: int
+    n_skipped: int
+    n_remaining: int
+    elapsed: float
+    points_per_second: float
+    out_path: Path
+    backend: str
+
+    @property
+    def success(self) -> bool:
+        """True when every point is done and none failed."""
+        return self.n_failed == 0 and self.n_remaining == 0
+
+    def to_table(self) -> dict[str, list]:
+        """Column-oriented table: ``id, index, status``, one column per parameter, one per
+        result key (None where missing), ``error_type, error_message, duration, worker``.
+
+        ``pandas.DataFrame(result.to_table())`` gives a data frame.
+        """
+        return records_to_table(self.records)
+
+    def summary(self) -> dict[str, Any]:
+        """A JSON-able summary (what ``fuzzypdc sweep --json`` prints)."""
+        errors: dict[str, int] = {}
+        for rec in self.records:
+            if rec["status"] == "error":
+                errors[rec["error"]["type"]] = errors.get(rec["error"]["type"], 0) + 1
+        return {
+            "out": str(self.out_path),
+            "backend": self.backend,
+            "n_points": self.n_points,
+            "n_ok": self.n_ok,
+            "n_failed": self.n_failed,
+            "n_run": self.n_run,
+            "n_skipped": self.n_skipped,
+            "n_remaining": self.n_remaining,
+            "elapsed": self.elapsed,
+            "points_per_second": self.points_per_second,
+            "errors": errors,
+        }
+
+
+def records_to_table(records: Sequence[dict]) -> dict[str, list]:
+    """Column-oriented table of sweep records (see `SweepResult.to_table`)."""
+    param_keys: dict[str, None] = {}
+    result_keys: dict[str, None] = {}
+    for rec in records:
+        param_keys.update(dict.fromkeys(rec["params"]))
+        result_keys.update(dict.fromkeys(rec.get("result") or {}))
+    table: dict[str, list] = {"id": [], "index": [], "status": []}
+    table.update({k: [] for k in param_keys})
+    table.update({k: [] for k in result_keys if k not in table})
+    for extra in ("error_type", "error_message", "duration", "worker"):
+        table[extra] = []
+    for rec in records:
+        result = rec.get("result") or {}
+        error = rec.get("error") or {}
+        table["id"].append(rec["id"])
+        table["index"].append(rec["index"])
+        table["status"].append(rec["status"])
+        for k in param_keys:
+            table[k].append(rec["params"].get(k))
+        for k in result_keys:
+            if k not in param_keys:
+                table[k].append(result.get(k))
+        table["error_type"].append(error.get("type"))
+        table["error_message"].append(error.get("message"))
+        table["duration"].append(rec.get("duration"))
+        table["worker"].append(rec.get("worker"))
+    return table
+
+
+# --------------------------------------------------------------------------------------------
+# Running
+# --------------------------------------------------------------------------------------------
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out_path: str | os.PathLike,
+    *,
+    scheduler: str | None = None,
+    n_workers: int | None = None,
+    resume: bool = False,
+    force: bool = False,
+    retry_failed: bool = False,
+    retries: int = 2,
+    max_points: int | None = None,
+    progress: bool = True,
+) -> SweepResult:
+    """Run a sweep, appending one JSON-lines record per finished point to ``out_path``.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        What to sweep.
+    out_path : path
+        The JSON-lines output.  An existing file is never overwritten unless ``force``.
+    scheduler : None, "local" or str
+        None: a local process pool (``forkserver`` processes where available, else ``spawn``;
+        never ``fork``).  ``"local"``: start a
+        ``dask.distributed.LocalCluster`` on 127.0.0.1.  ``"tcp://HOST:PORT"`` (any
+        ``scheme://`` address): connect a ``dask.distributed.Client`` to that scheduler.
+    n_workers : int, optional
+        Worker processes of the pool or the LocalCluster; default all cores.  Not allowed with
+        a scheduler address (the cluster decides).
+    resume : bool
+        Read the existing records (a truncated last line from a crash is dropped, with a
+        warning), skip the finished points, run the rest.
+    force : bool
+        Overwrite an existing output (its records are lost).
+    retry_failed : bool
+        With ``resume``, run again the points whose record is an error; the new record is
+        appended and wins.
+    retries : int
+        Local pool: a point whose worker process died is run again, alone, up to ``retries``
+        times before it is recorded as ``"WorkerDied"``.  Dask: the ``retries`` of
+        ``Client.submit`` and, for ``"local"``, the scheduler's ``allowed-failures`` (a remote
+        scheduler uses its own setting).
+    max_points : int, optional
+        Run at most this many new points, then stop (the rest is left for a resume).
+    progress : bool
+        Show a tqdm progress bar (points done, failed, rate) on stderr.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ConfigError
+        If the point function is unknown or does not take the swept/fixed parameters.
+    InvalidInputError
+        If the output exists without ``resume`` or ``force``, holds records of another sweep, or
+        an option is bad.
+    """
+    start = time.perf_counter()
+    out_path = Path(out_path)
+    _check_run_options(scheduler, n_workers, resume, force, retries, max_points)
+    fn = resolve_point(spec.point)
+    all_points = spec.points()
+    _check_point_signature(fn, spec, all_points[0])
+    _check_picklable(fn, spec.point)
+
+    previous = _prepare_output(out_path, spec, all_points, resume=resume, force=force)
+    finished = {pid for pid, rec in previous.items() if rec["status"] == "ok" or not retry_failed}
+    todo = [p for p in all_points if p.id not in finished]
+    n_remaining = 0
+    if max_points is not None and len(todo) > max_points:
+        n_remaining = len(todo) - max_points
+        todo = todo[:max_points]
+
+    backend_name = (
+        "pool" if scheduler is None else ("dask-local" if scheduler == "local" else scheduler)
+    )
+    new_records: dict[str, dict] = {}
+    if todo:
+        with (
+            _RecordWriter(out_path) as writer,
+            _Progress(spec.name, len(todo), enabled=progress) as bar,
+        ):
+
+            def emit(record: dict) -> None:
+                writer.write(record)
+                new_records[record["id"]] = record
+                bar.update(record["status"] == "ok")
+
+            backend = _make_backend(scheduler, n_workers, retries)
+            try:
+                _execute(backend, fn, spec.fixed, todo, emit, retries=retries)
+            finally:
+                backend.close()
+
+    elapsed = time.perf_counter() - start
+    merged = {**previous, **new_records}
+    records = sorted(merged.values(), key=lambda r: r["index"])
+    n_ok = sum(r["status"] == "ok" for r in records)
+    return SweepResult(
+        records=records,
+        n_points=len(all_points),
+        n_ok=n_ok,
+        n_failed=len(records) - n_ok,
+        n_run=len(new_records),
+        n_skipped=len(all_points) - len(todo) - n_remaining,
+        n_remaining=n_remaining,
+        elapsed=elapsed,
+        points_per_second=len(new_records) / elapsed if elapsed > 0 else 0.0,
+        out_path=out_path,
+        backend=backend_name,
+    )
+
+
+def read_records(path: str | os.PathLike) -> list[dict]:
+    """Read the records of a sweep output, the latest per id, sorted by index.
+
+    A truncated last line (a crash while writing) is ignored; a bad line elsewhere raises
+    `InvalidInputError` naming the file and the line.
+    """
+    records, _ = _read_jsonl(Path(path))
+    latest: dict[str, dict] = {}
+    for rec in records:
+        latest[rec["id"]] = rec
+    return sorted(latest.values(), key=lambda r: r["index"])
+
+
+# --------------------------------------------------------------------------------------------
+# Built-in point
+# --------------------------------------------------------------------------------------------
+
+
+@register_point("toy")
+def toy_point(
+    *,
+    x: float,
+    y: float = 0.0,
+    fail_above: float | None = None,
+    nonfinite_above: float | None = None,
+    die_at: float | None = None,
+    die_times: int = 1,
+    marker_dir: str | None = None,
+    sleep: float = 0.0,
+) -> dict:
+    """A synthetic point with a closed form, for tests, examples and timing the engine.
+
+    It mimics a design: feasible inside the unit disc, ``x**2 + y**2 <= 1``, with the "decay
+    rate" ``1 - sqrt(x**2 + y**2)`` there (None outside).
+
+    Parameters
+    ----------
+    x, y : float
+        The point.
+    fail_above : float, optional
+        Raise `InfeasibleLMIError` when ``x > fail_above`` (a failing point).
+    nonfinite_above : float, optional
+        Return a NaN when ``x > nonfinite_above`` (a non-finite result, recorded as an error).
+    die_at : float, optional
+        When ``x == die_at``, kill the worker process (``os._exit``) on the first ``die_times``
+        executions; files ``died-...`` in ``marker_dir`` count them, so a later run succeeds.
+    die_times : int
+        See ``die_at``.
+    marker_dir : str, optional
+        Write one file ``ran-<x>_<y>-<pid>-<ns>`` per execution (to count executions).
+    sleep : float  [s]
+        Wait this long first (a slow point).
+
+    Returns
+    -------
+    dict
+        ``value = x**2 + y``, ``feasible`` (bool), ``decay_rate`` (float or None).
+    """
+    if sleep > 0:
+        time.sleep(sleep)
+    if die_at is not None and x == die_at:
+        if marker_dir is None:
+            raise InvalidInputError("toy: die_at needs marker_dir to count the deaths")
+        stem = f"died-{x!r}_{y!r}"
+        n_died = sum(1 for _ in Path(marker_dir).glob(f"{stem}-*"))
+        if n_died < die_times:
+            (Path(marker_dir) / f"{stem}-{n_died}").touch()
+            os._exit(3)
+    if marker_dir is not None:
+        (Path(marker_dir) / f"ran-{x!r}_{y!r}-{os.getpid()}-{time.time_ns()}").touch()
+    if fail_above is not None and x > fail_above:
+        raise InfeasibleLMIError(f"toy: infeasible for x={x!r} > fail_above={fail_above!r}")
+    radius = math.hypot(x, y)
+    feasible = radius <= 1.0
+    value = math.nan if nonfinite_above is not None and x > nonfinite_above else x * x + y
+    return {"value": value, "feasible": feasible, "decay_rate": 1.0 - radius if feasible else None}
+
+
+# --------------------------------------------------------------------------------------------
+# Private helpers: validation
+# --------------------------------------------------------------------------------------------
+
+
+def _qualified_name(fn: Callable) -> str:
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+
+
+def _validate_spec(spec: SweepSpec, source: str) -> None:
+    def bad(key: str, expected: str, found: Any) -> ConfigError:
+        return ConfigError(f"{source}: {key}: expected {expected} but found {found!r}")
+
+    if not isinstance(spec.name, str) or not spec.name:
+        raise bad("name", "a non-empty string", spec.name)
+    if not isinstance(spec.point, str) or not spec.point:
+        raise bad("point", "a point-function name or 'module:function'", spec.point)
+    if (spec.grid is None) == (spec.random is None):
+        raise ConfigError(
+            f"{source}: expected exactly one of the tables 'grid' and 'random' but found "
+            f"{'both' if spec.grid is not None else 'neither'}"
+        )
+    if not isinstance(spec.fixed, Mapping):
+        raise bad("fixed", "a table of constant arguments", spec.fixed)
+    for k, v in spec.fixed.items():
+        _check_json_value(source, f"fixed.{k}", v)
+    object.__setattr__(spec, "fixed", dict(spec.fixed))
+    if spec.grid is not None:
+        _validate_grid(spec, source, bad)
+    else:
+        _validate_random(spec, source, bad)
+    clash = sorted(set(spec.parameters) & set(spec.fixed))
+    if clash:
+        raise ConfigError(
+            f"{source}: parameter(s) {', '.join(map(repr, clash))} both swept and fixed; "
+            "keep each in one table"
+        )
+
+
+def _validate_grid(spec: SweepSpec, source: str, bad: Callable) -> None:
+    if not isinstance(spec.grid, Mapping) or not spec.grid:
+        raise bad("grid", "a non-empty table of parameter = [values]", spec.grid)
+    for key in ("n_samples", "seed"):
+        if getattr(spec, key) is not None:
+            raise ConfigError(f"{source}: {key}: only for a 'random' sweep, not with 'grid'")
+    grid: dict[str, list] = {}
+    for name, values in spec.grid.items():
+        _check_param_name(source, "grid", name)
+        if not isinstance(values, list | tuple) or len(values) == 0:
+            raise bad(f"grid.{name}", "a non-empty list of values", values)
+        for v in values:
+            _check_json_value(source, f"grid.{name}", v)
+        grid[name] = list(values)
+    object.__setattr__(spec, "grid", grid)
+
+
+def _validate_random(spec: SweepSpec, source: str, bad: Callable) -> None:
+    if not isinstance(spec.random, Mapping) or not spec.random:
+        raise bad("random", "a non-empty table of parameter = [low, high]", spec.random)
+    ranges: dict[str, list[float]] = {}
+    for name, bounds in spec.random.items():
+        _check_param_name(source, "random", name)
+        ok = (
+            isinstance(bounds, list | tuple)
+            and len(bounds) == 2
+            and all(_is_number(b) and math.isfinite(b) for b in bounds)
+            and bounds[0] < bounds[1]
+        )
+        if not ok:
+            raise bad(f"random.{name}", "[low, high] with finite numbers low < high", bounds)
+        ranges[name] = [float(bounds[0]), float(bounds[1])]
+    object.__setattr__(spec, "random", ranges)
+    if spec.n_samples is None or not _is_int(spec.n_samples) or spec.n_samples < 1:
+        raise bad("n_samples", "a positive integer (random sweeps need it)", spec.n_samples)
+    if spec.seed is None or not _is_int(spec.seed) or spec.seed < 0:
+        raise bad("seed", "an integer >= 0 (random sweeps are seeded, e.g. seed = 0)", spec.seed)
+
+
+def _check_param_name(source: str, table: str, name: Any) -> None:
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ConfigError(
+            f"{source}: {table}: parameter names become keyword arguments; expected a Python "
+            f"identifier but found {name!r}"
+        )
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _check_json_value(source: str, key: str, value: Any) -> None:
+    try:
+        json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(
+            f"{source}: {key}: expected numbers, strings, booleans, lists or tables "
+            f"(finite, JSON-able) but found {value!r}"
+        ) from exc
+
+
+def _check_run_options(scheduler, n_workers, resume, force, retries, max_points) -> None:
+    if scheduler is not None and (
+        not isinstance(scheduler, str) or (scheduler != "local" and "://" not in scheduler)
+    ):
+        raise InvalidInputError(
+            f"scheduler: expected None (local pool), 'local' (a Dask LocalCluster) or an "
+            f"address like 'tcp://HOST:PORT' but found {scheduler!r}"
+        )
+    if n_workers is not None:
+        if not _is_int(n_workers) or n_workers < 1:
+            raise InvalidInputError(f"n_workers: expected an integer >= 1 but found {n_workers!r}")
+        if scheduler not in (None, "local"):
+            raise InvalidInputError(
+                f"n_workers: the cluster at {scheduler} has its own workers; drop n_workers "
+                "(it applies to the local pool and to scheduler='local')"
+            )
+    if resume and force:
+        raise InvalidInputError(
+            "resume and force: expected at most one (resume keeps the records, force drops them)"
+        )
+    if not _is_int(retries) or retries < 0:
+        raise InvalidInputError(f"retries: expected an integer >= 0 but found {retries!r}")
+    if max_points is not None and (not _is_int(max_points) or max_points < 0):
+        raise InvalidInputError(f"max_points: expected an integer >= 0 but found {max_points!r}")
+
+
+def _check_point_signature(fn: Callable, spec: SweepSpec, sample: SweepPoint) -> None:
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return  # builtins without a signature: let the call decide
+    try:
+        sig.bind(**spec.fixed, **sample.params)
+    except TypeError as exc:
+        accepted = ", ".join(
+            p.name
+            for p in sig.parameters.values()
+            if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+        )
+        raise ConfigError(
+            f"point {spec.point!r}: the swept and fixed parameters do not fit its signature "
+            f"({exc}); it accepts: {accepted}"
+        ) from exc
+
+
+def _check_picklable(fn: Callable, point: str) -> None:
+    try:
+        pickle.dumps(fn)
+    except Exception as exc:  # pickle raises several types
+        raise InvalidInputError(
+            f"point {point!r}: the function cannot be sent to worker processes ({exc}); define "
+            "it at module level in an importable module"
+        ) from exc
+
+
+# --------------------------------------------------------------------------------------------
+# Private helpers: output file
+# --------------------------------------------------------------------------------------------
+
+
+def _read_jsonl(path: Path) -> tuple[list[dict], int]:
+    """Records of ``path`` and the byte length of its valid part (a torn last line excluded)."""
+    data = path.read_bytes()
+    records: list[dict] = []
+    pos = 0
+    lineno = 0
+    while pos < len(data):
+        newline = data.find(b"\n", pos)
+        end = len(data) if newline < 0 else newline + 1
+        line = data[pos:end]
+        lineno += 1
+        if line.strip():
+            try:
+                rec = json.loads(line)
+                if not isinstance(rec, dict) or not {"id", "index", "status", "params"} <= set(rec):
+                    raise ValueError("not a sweep record")
+            except ValueError as exc:
+                if end == len(data):
+                    return records, pos  # the last line, torn by a crash while writing
+                raise InvalidInputError(
+                    f"{path}: line {lineno} is not a sweep record ({exc}); the file is damaged "
+                    "before its last line, so it is not resumed; repair it or use another output"
+                ) from exc
+            records.append(rec)
+        pos = end
+    return records, pos
+
+
+def _prepare_output(
+    out_path: Path, spec: SweepSpec, points: list[SweepPoint], *, resume: bool, force: bool
+) -> dict[str, dict]:
+    """Check the output file and return the records already in it (latest per id)."""
+    if not out_path.exists():
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        return {}
+    if force:
+        out_path.unlink()
+        return {}
+    if not resume:
+        raise InvalidInputError(
+            f"{out_path}: the output exists; pass resume=True (--resume) to continue that sweep, "
+            "force=True (--force) to overwrite it, or choose another output"
+        )
+    records, valid_end = _read_jsonl(out_path)
+    size = out_path.stat().st_size
+    if valid_end < size:
+        warnings.warn(
+            f"{out_path}: dropped a truncated last record ({size - valid_end} bytes, a write cut "
+            "short by a crash); that point runs again",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        with out_path.open("r+b") as fh:
+            fh.truncate(valid_end)
+    elif size and not out_path.read_bytes().endswith(b"\n"):
+        with out_path.open("ab") as fh:
+            fh.write(b"\n")
+    known = {p.id for p in points}
+    latest: dict[str, dict] = {}
+    for rec in records:
+        if rec["id"] not in known:
+            raise InvalidInputError(
+                f"{out_path}: holds record {rec['id']!r}, which is not a point of sweep "
+                f"{spec.name!r} as configured now (the point function, parameters or fixed "
+                "arguments changed); use another output, or force=True (--force) to start over"
+            )
+        latest[rec["id"]] = rec
+    return latest
+
+
+class _RecordWriter:
+    """Append-only JSON-lines writer: one flushed, fsynced line per record."""
+
+    def __init__(self, path: Path) -> None:
+        self._path = path
+        self._fh = None
+
+    def __enter__(self) -> _RecordWriter:
+        self._fh = self._path.open("a", encoding="utf-8")
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        if self._fh is not None:
+            self._fh.close()
+
+    def write(self, record: dict) -> None:
+        line = json.dumps({k: record.get(k) for k in RECORD_KEYS}, allow_nan=False)
+        self._fh.write(line + "\n")
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+
+class _Progress:
+    """tqdm bar with the ok / failed counts; tqdm shows done/total and the rate."""
+
+    def __init__(self, name: str, total: int, *, enabled: bool) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(
+            total=total, desc=name, unit="pt", disable=not enabled, mininterval=0.2, leave=True
+        )
+        self.n_ok = 0
+        self.n_failed = 0
+
+    def __enter__(self) -> _Progress:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self._bar.close()
+
+    def update(self, ok: bool) -> None:
+        if ok:
+            self.n_ok += 1
+        else:
+            self.n_failed += 1
+        self._bar.set_postfix(ok=self.n_ok, failed=self.n_failed, refresh=False)
+        self._bar.update(1)
+
+
+# --------------------------------------------------------------------------------------------
+# Private helpers: execution (the same loop and point wrapper for both backends)
+# --------------------------------------------------------------------------------------------
+
+
+def _run_point(fn: Callable[..., dict], point: SweepPoint, fixed: dict) -> dict:
+    """Run one point in a worker; every exception becomes an error record."""
+    t0 = time.perf_counter()
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    try:
+        result = fn(**fixed, **point.params)
+        if not isinstance(result, Mapping):
+            raise TypeError(
+                f"point function returned {type(result).__name__}; expected a dict of results"
+            )
+        result = _to_jsonable(dict(result), "result")
+    except Exception as exc:
+        tail = traceback.format_exc().splitlines()[-TRACEBACK_TAIL_LINES:]
+        return _record(
+            point,
+            "error",
+            error={"type": type(exc).__name__, "message": str(exc), "traceback": "\n".join(tail)},
+            duration=time.perf_counter() - t0,
+            worker=worker,
+        )
+    return _record(point, "ok", result=result, duration=time.perf_counter() - t0, worker=worker)
+
+
+def _record(point: SweepPoint, status: str, *, result=None, error=None, duration=None, worker=None):
+    return {
+        "id": point.id,
+        "index": point.index,
+        "params": point.params,
+        "status": status,
+        "result": result,
+        "error": error,
+        "duration": duration,
+        "worker": worker,
+    }
+
+
+def _error_record(point: SweepPoint, error_type: str, message: Any) -> dict:
+    """An error record made by the parent (the point's worker did not return one)."""
+    error = {"type": error_type, "message": str(message), "traceback": ""}
+    return _record(point, "error", error=error)
+
+
+def _to_jsonable(value: Any, where: str) -> Any:
+    if isinstance(value, np.ndarray | np.generic):
+        value = value.tolist()
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise FloatingPointError(f"{where} is {value}; a point must return finite numbers")
+        return value
+    if value is None or isinstance(value, bool | int | str):
+        return value
+    if isinstance(value, Mapping):
+        out = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise TypeError(f"{where}: expected string keys but found {k!r}")
+            out[k] = _to_jsonable(v, f"{where}[{k!r}]")
+        return out
+    if isinstance(value, list | tuple):
+        return [_to_jsonable(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    raise TypeError(
+        f"{where}: expected a JSON-able value (number, string, bool, None, list, dict) but "
+        f"found {type(value).__name__}"
+    )
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C goes to the whole process group; the parent alone decides how to stop.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class _WorkerLost(Exception):
+    """A pool worker process died while the point was in flight."""
+
+
+class _PoolBackend:
+    def __init__(self, n_workers: int | None) -> None:
+        self.n_workers = n_workers or os.cpu_count() or 1
+        self.window = 2 * self.n_workers
+        # Never fork: the parent runs threads (tqdm, Dask clients).  forkserver has spawn's
+        # rules (picklable points, a main guard) and starts workers faster; spawn elsewhere.
+        methods = multiprocessing.get_all_start_methods()
+        method = "forkserver" if "forkserver" in methods else "spawn"
+        self._ctx = multiprocessing.get_context(method)
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=self.n_workers, mp_context=self._ctx, initializer=_ignore_sigint
+        )
+
+    def submit(self, fn, point, fixed):
+        try:
+            return self._pool.submit(_run_point, fn, point, fixed)
+        except BrokenProcessPool as exc:
+            # The pool broke since the last wait: this point is lost like those in flight.
+            future: Future = Future()
+            future.set_exception(exc)
+            return future
+
+    def wait(self, futures):
+        done, _ = _futures_wait(list(futures), return_when=FIRST_COMPLETED)
+        return done
+
+    def outcome(self, future) -> dict:
+        try:
+            return future.result()
+        except BrokenProcessPool as exc:
+            raise _WorkerLost(str(exc)) from exc
+
+    def drain(self, futures):
+        return _futures_wait(list(futures)).done
+
+    def restart(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = self._new_pool()
+
+    def interrupt(self, futures) -> list:
+        for fut in futures:
+            fut.cancel()
+        done = _futures_wait(list(futures)).done
+        return [f for f in done if not f.cancelled()]
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class _DaskBackend:
+    def __init__(self, scheduler: str, n_workers: int | None, retries: int) -> None:
+        import dask
+        import distributed
+
+        self._distributed = distributed
+        self._retries = retries
+        self._cluster = None
+        try:
+            if scheduler == "local":
+                with (
+                    dask.config.set({"distributed.scheduler.allowed-failures": retries}),
+                    warnings.catch_warnings(),
+                ):
+                    # The scheduler's HTTP server binds 127.0.0.1 too; another cluster may hold
+                    # the default port, which is harmless.
+                    warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+                    self._cluster = distributed.LocalCluster(
+                        n_workers=n_workers or os.cpu_count() or 1,
+                        threads_per_worker=1,
+                        processes=True,
+                        host="127.0.0.1",
+                        dashboard_address=None,
+                        silence_logs=logging.ERROR,
+                    )
+                self._client = distributed.Client(self._cluster)
+            else:
+                self._client = distributed.Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            if self._cluster is not None:
+                self._cluster.close()
+            raise InvalidInputError(
+                f"scheduler {scheduler!r}: cannot start or reach the Dask cluster ({exc}); check "
+                "the address, or use scheduler='local'"
+            ) from exc
+        n_threads = sum(self._client.nthreads().values())
+        self.window = max(8 * n_threads, 16)
+
+    def submit(self, fn, point, fixed):
+        return self._client.submit(_run_point, fn, point, fixed, retries=self._retries, pure=False)
+
+    def wait(self, futures):
+        return self._distributed.wait(list(futures), return_when="FIRST_COMPLETED").done
+
+    def outcome(self, future) -> dict:
+        # The scheduler already rescheduled the point when its worker died; KilledWorker means
+        # it died on `allowed-failures` workers, which is this point's record.
+        return future.result()
+
+    def drain(self, futures):
+        return self._distributed.wait(list(futures)).done
+
+    def restart(self) -> None:  # never needed: the scheduler reschedules
+        pass
+
+    def interrupt(self, futures) -> list:
+        finished = [f for f in futures if f.status == "finished"]
+        self._client.cancel([f for f in futures if f.status != "finished"])
+        return finished
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def _make_backend(scheduler: str | None, n_workers: int | None, retries: int):
+    if scheduler is None:
+        return _PoolBackend(n_workers)
+    return _DaskBackend(scheduler, n_workers, retries)
+
+
+def _execute(
+    backend, fn: Callable, fixed: dict, todo: list[SweepPoint], emit: Callable, *, retries: int
+) -> None:
+    """Run ``todo`` on ``backend``, calling ``emit(record)`` for each finished point.
+
+    When a pool worker dies, every point in flight is a suspect; suspects then run one at a
+    time, so a death is charged to the point that caused it, which is recorded as
+    ``"WorkerDied"`` after ``retries`` more deaths.
+    """
+    pending = deque(todo)
+    suspects: deque[SweepPoint] = deque()
+    deaths: dict[str, int] = {}
+    in_flight: dict[Any, SweepPoint] = {}
+    try:
+        while pending or suspects or in_flight:
+            if suspects:
+                if not in_flight:
+                    point = suspects.popleft()
+                    in_flight[backend.submit(fn, point, fixed)] = point
+            else:
+                while pending and len(in_flight) < backend.window:
+                    point = pending.popleft()
+                    in_flight[backend.submit(fn, point, fixed)] = point
+            alone = len(in_flight) == 1
+            lost: list[SweepPoint] = []
+            for fut in backend.wait(in_flight):
+                point = in_flight.pop(fut)
+                try:
+                    emit(backend.outcome(fut))
+                except _WorkerLost:
+                    lost.append(point)
+                except Exception as exc:  # infrastructure errors: KilledWorker, pickling, ...
+                    died = type(exc).__name__ == "KilledWorker"
+                    emit(_error_record(point, "WorkerDied" if died else type(exc).__name__, exc))
+            if lost:
+                # The pool is broken: every other future fails too; collect them, then restart.
+                for fut in backend.drain(in_flight):
+                    point = in_flight.pop(fut)
+                    try:
+                        emit(backend.outcome(fut))
+                    except _WorkerLost:
+                        lost.append(point)
+                backend.restart()
+                for point in lost:
+                    if alone:
+                        deaths[point.id] = deaths.get(point.id, 0) + 1
+                    if deaths.get(point.id, 0) > retries:
+                        message = (
+                            f"the worker process died while running this point, "
+                            f"{deaths[point.id]} time(s) alone; not retried further"
+                        )
+                        emit(_error_record(point, "WorkerDied", message))
+                    else:
+                        suspects.append(point)
+    except KeyboardInterrupt:
+        # Keep what already ran: points not started are cancelled, running ones are recorded.
+        for fut in backend.interrupt(list(in_flight)):
+            try:
+                emit(backend.outcome(fut))
+            except Exception:  # noqa: S110 - a point lost at interruption simply runs on resume
+                pass
+        raise
