@@ -5,8 +5,8 @@ Usage::
     python benchmarks/run.py [--quick] [--out benchmarks/results/<name>.json]
 
 Groups: ``synthesis`` (first design and re-design of the 16-rule problem with new premise bounds
-or a new decay rate: cvxpy DPP re-solve and `FastSynthesis`, against a plain cvxpy rebuild;
-verdicts checked equal), ``type1`` (PDC evaluation against pyit2fls T1TSK, simpful Sugeno and
+or a new decay rate: the cvxpy back end compiled once and the conic back end, against a plain
+cvxpy rebuild; verdicts checked equal), ``type1`` (PDC evaluation against pyit2fls T1TSK, simpful Sugeno and
 plain numpy, outputs checked equal to 1e-9), ``simulation`` (fused RK4 kernel against the numpy
 path and a pure-Python loop), ``sweep`` (designs per second over a grid of error boxes).
 ``type2`` (IT2 PDC evaluation against pyit2fls IT2TSK with BMM type reduction, outputs checked
@@ -38,7 +38,7 @@ from fuzzypdc.robot.kinematics import sinc
 from fuzzypdc.robot.paths import Reference, paper_path
 from fuzzypdc.robot.simulation import simulate
 from fuzzypdc.robot.tracking import ERROR_BOX, robot_ts_model
-from fuzzypdc.synthesis import FastSynthesis, SynthesisProblem, certify, synthesize
+from fuzzypdc.synthesis import SynthesisProblem, certify, synthesize
 
 EQUAL_TOL = 1e-9  # outputs of the other libraries against fuzzypdc's
 
@@ -818,15 +818,19 @@ def _same_verdict(name, a, b):
 
 
 def bench_synthesis(tab, cfg, reference, model):
-    """First design and re-design of the 16-rule problem (changed bounds, changed decay)."""
+    """First design and re-design of the 16-rule problem through both back ends.
+
+    The baseline is a plain cvxpy rebuild (a new problem: build, compile, solve) for a new
+    model; the cvxpy back end's re-solve reuses the compiled parameterised problem; the conic
+    back end assembles the same statement as Clarabel's data and solves it with a new solver.
+    Every solve of either back end is fresh (no warm start), so verdicts cannot depend on
+    history; both must agree here, and every certified answer passes the certificate.
+    """
     group = "synthesis"
     new = _box_model(reference, 1.2, 0.8)  # changed premise bounds
     r, n, m = model.B.shape
     rep = cfg.rep_synth
-    # the baseline: a plain cvxpy rebuild (build + compile + solve) for every new model
-    rebuild = measure(lambda: synthesize(new, diagnose=False), repeats=rep)
-    first = measure(lambda: synthesize(model, diagnose=False), repeats=rep)
-    tab.add(group, "first design, cvxpy build + solve (synthesize)", first, unit="ms", scale=1e3)
+    rebuild = measure(lambda: synthesize(new, backend="cvxpy", diagnose=False), repeats=rep)
     tab.add(
         group,
         "re-design, new bounds: plain cvxpy rebuild (baseline)",
@@ -834,25 +838,26 @@ def bench_synthesis(tab, cfg, reference, model):
         unit="ms",
         scale=1e3,
     )
-    prob = SynthesisProblem(r, n, m)
-    fast = FastSynthesis(r, n, m)
-    d_ref = synthesize(new, diagnose=False)
-    d_dpp = prob.solve(new.A, new.B)
-    d_fast = fast.solve(new.A, new.B)
-    _same_verdict("DPP re-solve", d_dpp, d_ref)
-    _same_verdict("FastSynthesis", d_fast, d_ref)
-    if d_fast.certified and not certify((d_fast.F, d_fast.P), new).passed:
-        raise SystemExit("FastSynthesis: re-design fails the independent certificate")
-    st_first_fast = measure(lambda: FastSynthesis(r, n, m).solve(model.A, model.B), repeats=rep)
+    first = measure(lambda: synthesize(model, diagnose=False), repeats=rep)
     tab.add(
         group,
-        "first design, FastSynthesis assemble + solve",
-        st_first_fast,
+        "first design, conic back end (synthesize)",
+        first,
         unit="ms",
         scale=1e3,
-        baseline="cvxpy build + solve",
-        base_stats=first,
+        baseline="plain cvxpy rebuild",
+        base_stats=rebuild,
     )
+    prob = SynthesisProblem(r, n, m, backend="cvxpy")
+    fast = SynthesisProblem(r, n, m, backend="conic")
+    d_ref = synthesize(new, backend="cvxpy", diagnose=False)
+    for name, d in (
+        ("cvxpy re-solve", prob.solve(new.A, new.B)),
+        ("conic", fast.solve(new.A, new.B)),
+    ):
+        _same_verdict(name, d, d_ref)
+        if d.certified and not certify((d.F, d.P), new).passed:
+            raise SystemExit(f"{name}: re-design fails the independent certificate")
     reps = max(rep, cfg.rep)
     tgt = dict(target=lambda v, r_: v <= 15.0, target_text="<= 15 ms")
     rows = (
@@ -868,24 +873,29 @@ def bench_synthesis(tab, cfg, reference, model):
         st_d = measure(dpp, repeats=reps)
         st_f = measure(fst, repeats=reps)
         common = dict(unit="ms", scale=1e3, baseline="plain cvxpy rebuild", base_stats=rebuild)
-        tab.add(group, f"re-design, {label}: cvxpy DPP re-solve", st_d, **common)
-        tab.add(
-            group, f"re-design, {label}: FastSynthesis (Clarabel direct)", st_f, **common, **tgt
-        )
-    # where the time goes in the fast path (same run)
-    Acon = fast._matrix(new.A, new.B, 0.0)
+        tab.add(group, f"re-design, {label}: cvxpy back end, compiled once", st_d, **common)
+        tab.add(group, f"re-design, {label}: conic back end", st_f, **common, **tgt)
+    # where the time goes in the conic back end (same run)
+    from fuzzypdc.synthesis._backends import CLARABEL_SETTINGS, ConicBackend
+    from fuzzypdc.synthesis.conditions import Conditions
+
+    backend = ConicBackend(Conditions(fast.options))
+    data = backend.data(new.A, new.B, 0.0, 1e-6)
     tab.add(
         group,
-        "  FastSynthesis: conic data refill",
-        measure(lambda: fast._matrix(new.A, new.B, 0.0), repeats=reps, number=10),
+        "  conic back end: statement assembled as conic data",
+        measure(lambda: backend.data(new.A, new.B, 0.0, 1e-6), repeats=reps),
         unit="ms",
         scale=1e3,
     )
     import clarabel
 
     def clarabel_new():
-        s = fast._settings_obj()  # FastSynthesis's own Clarabel settings
-        clarabel.DefaultSolver(fast._P, fast._q, Acon, fast._b, fast._cones, s).solve()
+        s = clarabel.DefaultSettings()
+        s.verbose = False
+        for key, value in CLARABEL_SETTINGS.items():
+            setattr(s, key, value)
+        clarabel.DefaultSolver(*data, s).solve()
 
     tab.add(
         group,
@@ -894,16 +904,10 @@ def bench_synthesis(tab, cfg, reference, model):
         unit="ms",
         scale=1e3,
     )
+    d_fast = fast.solve(new.A, new.B)
     tab.add(
         group,
-        "  FastSynthesis: refill + in-place update + solve, early stop",
-        measure(lambda: fast._clarabel(new.A, new.B, 0.0, early=True), repeats=reps),
-        unit="ms",
-        scale=1e3,
-    )
-    tab.add(
-        group,
-        "  FastSynthesis: numpy certificate",
+        "  numpy certificate",
         measure(lambda: certify((d_fast.F, d_fast.P), new), repeats=reps, number=5),
         unit="ms",
         scale=1e3,
@@ -917,7 +921,7 @@ def bench_sweep(tab, cfg, reference):
     st_ = np.linspace(0.2, 0.9, cfg.sweep_grid[1])
     boxes = [(a, b) for a in sx for b in st_]
     models = [_box_model(reference, a, b) for a, b in boxes]
-    fast = FastSynthesis(16, 3, 2)
+    fast = SynthesisProblem(16, 3, 2, backend="conic")
     verdicts = []
 
     def run_fast():
@@ -932,19 +936,21 @@ def bench_sweep(tab, cfg, reference):
 
     # baseline: a plain cvxpy rebuild per box, on a subset (it is slow)
     sub = models[:: max(1, len(models) // cfg.sweep_baseline)]
-    ref_verdicts = [synthesize(mdl, diagnose=False).certified for mdl in sub]
+    ref_verdicts = [synthesize(mdl, backend="cvxpy", diagnose=False).certified for mdl in sub]
     run_fast()
     fast_sub = verdicts[:: max(1, len(models) // cfg.sweep_baseline)]
     if fast_sub != ref_verdicts:
         raise SystemExit(f"sweep: verdicts differ: fast {fast_sub} against cvxpy {ref_verdicts}")
-    base = measure(lambda: [synthesize(mdl, diagnose=False) for mdl in sub], repeats=1)
+    base = measure(
+        lambda: [synthesize(mdl, backend="cvxpy", diagnose=False) for mdl in sub], repeats=1
+    )
     base = {k: (v / len(sub) * len(models) if isinstance(v, float) else v) for k, v in base.items()}
     rep = max(1, cfg.rep // 5)
     st = measure(run_fast, repeats=rep)
     common = dict(unit="designs/s", scale=len(models), higher_is_better=True)
     tab.add(
         group,
-        f"{len(models)} boxes, FastSynthesis (models prebuilt)",
+        f"{len(models)} boxes, conic back end (models prebuilt)",
         st,
         baseline="cvxpy rebuild per box",
         base_stats=base,
@@ -952,7 +958,7 @@ def bench_sweep(tab, cfg, reference):
     )
     tab.add(
         group,
-        f"{len(models)} boxes, FastSynthesis incl. T-S model per box",
+        f"{len(models)} boxes, conic back end incl. T-S model per box",
         measure(run_fast_with_models, repeats=rep),
         baseline="cvxpy rebuild per box",
         base_stats=base,

@@ -43,7 +43,7 @@ def test_points_resolve_by_name_without_import():
 
 def test_design_small_box_is_feasible_and_certified_independently(feasible_record):
     rec = feasible_record
-    assert rec["feasible"] and rec["certified"] and rec["status"] == "optimal"
+    assert rec["feasible"] and rec["certified"] and rec["status"] == "certified"
     assert rec["decay_rate"] == pytest.approx(0.2)
     assert rec["margin"] > 0 and rec["worst_lambda_max"] < 0
     # Rebuild the model from the recorded bounds and check the returned gains with numpy only.

@@ -324,7 +324,8 @@ def test_pole_helpers_closed_form():
 
 
 def test_unknown_keyword_refused(robot):
-    with pytest.raises(InvalidInputError, match="unknown option.*'decay'"):
+    # an explicit keyword-only signature: Python itself names the unknown keyword
+    with pytest.raises(TypeError, match="'decay'"):
         synthesize(robot, decay=1.0)
     with pytest.raises(InvalidInputError, match="unknown option"):
         SynthesisProblem(2, 3, 1, solvr="SCS")

@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.robot import kinematics as robot
+from fuzzypdc.robot.design import reduced_controller
 from fuzzypdc.robot.paths import Reference, paper_path
 from fuzzypdc.robot.tracking import (
     ERROR_BOX,
@@ -147,9 +148,9 @@ def test_scenario_certificate():
 
 @pytest.fixture(scope="module")
 def reduced_design(model_a):
-    from fuzzypdc.robot.tracking import robust_reduced_design
+    from fuzzypdc.synthesis.reduced import robust_reduced_design
 
-    return robust_reduced_design(model_a, decay_rate=1.0)
+    return robust_reduced_design(model_a, keep=PREMISE_NAMES[:2], decay_rate=1.0)
 
 
 def test_reduced_robot_model(model_a):
@@ -166,7 +167,8 @@ def test_reduced_robot_model(model_a):
 def test_reduced_design_certified_for_full_nonlinear_model(model_a, reduced_design):
     d = reduced_design
     assert d.success, d.message
-    assert d.n_rules == 4 and d.n_plant_vertices == 16 and d.worst_eigenvalue < 0
+    assert d.n_rules == 4 and d.n_plant_vertices == 16
+    assert d.certificate.passed and d.n_blocks == 4 * (4 * 5 // 2)
     # Lyapunov decrease of the exact error dynamics at random points of the region, with the
     # reduced controller's grades over (z1, z2) only and the exact A(z), B(z) of the robot
     rng = np.random.default_rng(7)
@@ -175,7 +177,7 @@ def test_reduced_design_certified_for_full_nonlinear_model(model_a, reduced_desi
     lo, hi = model_a.low, model_a.high
     omega_R = rng.uniform(lo[0], hi[0], N)
     v_R = rng.uniform(1.0327639474752697, 3.0, N)
-    ctrl = d.controller()
+    ctrl = reduced_controller(d)
     K = ctrl.gains(ctrl.premises(e, _Ref(v_R, omega_R)))
     A, B = robot.error_matrices(e, v_R, omega_R)
     PA = d.P @ (A - B @ K)
@@ -184,22 +186,32 @@ def test_reduced_design_certified_for_full_nonlinear_model(model_a, reduced_desi
 
 
 def test_reduced_certificate_rejects_bad_gains(model_a, reduced_design):
-    from fuzzypdc.robot.tracking import reduced_certificate
+    from fuzzypdc.synthesis.reduced import reduced_certificate
 
     d = reduced_design
     keep = PREMISE_NAMES[:2]
-    assert reduced_certificate(model_a, d.F, d.P, keep=keep, decay_rate=1.0) < 0
-    assert reduced_certificate(model_a, 0 * d.F, d.P, keep=keep) >= 0
+    assert reduced_certificate(model_a, d.F, d.P, keep=keep, decay_rate=1.0).passed
+    assert not reduced_certificate(model_a, 0 * d.F, d.P, keep=keep).passed
     # the certified decay rate is tight up to the margin: a much larger one fails
-    assert reduced_certificate(model_a, d.F, d.P, keep=keep, decay_rate=50.0) >= 0
+    assert not reduced_certificate(model_a, d.F, d.P, keep=keep, decay_rate=50.0).passed
+    # and the certificate is the one of the grouped statement: every group's Tanaka-Wang pairs
+    cert = reduced_certificate(model_a, d.F, d.P, keep=keep, decay_rate=1.0)
+    assert {b.family for b in cert.blocks} == {"Gamma_ii", "Gamma_ij+Gamma_ji"}
+    assert all(len(idx) in (2, 3) for b in cert.blocks for idx in b.indices)
 
 
 def test_reduced_design_infeasible_reported(model_a):
-    from fuzzypdc.robot.tracking import robust_reduced_design
+    from fuzzypdc.errors import FuzzyPDCError
+    from fuzzypdc.synthesis.reduced import robust_reduced_design
 
     d = robust_reduced_design(
-        model_a, decay_rate=40.0, e0=[0.1, 0.1, 0.1], region_box=ERROR_BOX, input_bound=1.0
+        model_a,
+        keep=PREMISE_NAMES[:2],
+        decay_rate=40.0,
+        e0=[0.1, 0.1, 0.1],
+        region_box=ERROR_BOX,
+        input_bound=1.0,
     )
-    assert not d.success and "no feasible" in d.message
-    with pytest.raises(Exception, match="not certified"):
-        d.controller()
+    assert not d.success and d.status in ("infeasible", "undetermined") and d.F is None
+    with pytest.raises(FuzzyPDCError):
+        reduced_controller(d)

@@ -133,7 +133,7 @@ def test_bad_footprint_and_options_are_refused(family_model):
     with pytest.raises(InvalidInputError, match="a_min <= a_max"):
         IT2Premise("z", 1.0, 0.0, 2.0, 3.0)
     *_, model = family_model
-    with pytest.raises(InvalidInputError, match="unknown option"):
+    with pytest.raises(TypeError, match="'decay'"):
         synthesize_it2(model, decay=1.0)
     with pytest.raises(InvalidInputError, match="weight_m"):
         synthesize_it2(model, weight_m=1.5)

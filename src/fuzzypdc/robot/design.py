@@ -13,7 +13,14 @@ import numpy as np
 
 from fuzzypdc._validation import as_array, check_keywords
 from fuzzypdc.robot.controllers.pdc import PDCController
-from fuzzypdc.robot.tracking import ERROR_BOX, check_box, robot_ts_model, scenario_certificate
+from fuzzypdc.robot.tracking import (
+    ERROR_BOX,
+    PREMISE_NAMES,
+    SelectedPremises,
+    check_box,
+    robot_ts_model,
+    scenario_certificate,
+)
 from fuzzypdc.synthesis import Design, synthesize
 from fuzzypdc.ts.analysis import PoleAnalysis, certified_region, closed_loop_poles
 from fuzzypdc.ts.model import TSModel
@@ -25,6 +32,7 @@ __all__ = [
     "design_entry",
     "options_from_config",
     "start_options_from_config",
+    "reduced_controller",
 ]
 
 #: The study's default type-1 objective (see the README): the guaranteed cost
@@ -222,3 +230,29 @@ def start_options_from_config(cfg: dict) -> dict:
     if cfg["start_input_bound"] > 0:
         opts["input_bound"] = float(cfg["start_input_bound"])
     return opts
+
+
+def reduced_controller(rd, *, name: str | None = None, monitor: bool = True) -> PDCController:
+    """The robot's PDC controller of a certified reduced-rule design.
+
+    Parameters
+    ----------
+    rd : fuzzypdc.synthesis.reduced.ReducedDesign
+        From `fuzzypdc.synthesis.reduced.robust_reduced_design` on the robot's model.
+    name : str, optional
+    monitor : bool
+
+    Raises
+    ------
+    CertificationError, InfeasibleLMIError, SolverError
+        Unless the design is certified.
+    """
+    rd.design.require()
+    idx = tuple(PREMISE_NAMES.index(nm) for nm in rd.kept)
+    return PDCController(
+        rd.model,
+        rd.F,
+        premises=SelectedPremises(idx),
+        name=name or f"pdc-t1-{rd.n_rules}r",
+        monitor=monitor,
+    )

@@ -14,16 +14,15 @@ Rule ``i`` takes ``z_1`` at its high bound when bit 3 of ``i`` is set, ..., ``z_
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-import cvxpy as cp
 import numpy as np
 
 from fuzzypdc._validation import as_array, check_finite, check_keywords, check_positive, check_shape
-from fuzzypdc.errors import CertificationError, InvalidInputError
+from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.robot.kinematics import sinc
+from fuzzypdc.synthesis.reduced import split_premises
 from fuzzypdc.ts.analysis import CertifiedRegion, certified_region
 from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel
 from fuzzypdc.ts.model import PremiseVariable, TSModel
@@ -44,9 +43,6 @@ __all__ = [
     "scenario_certificate",
     "SelectedPremises",
     "reduced_robot_model",
-    "ReducedDesign",
-    "robust_reduced_design",
-    "reduced_certificate",
 ]
 
 #: The paper's operating region ``|e_x|, |e_y| <= 0.2 m``, ``|e_theta| <= pi/2 rad``.
@@ -339,325 +335,15 @@ def reduced_robot_model(model: TSModel, *, keep=PREMISE_NAMES[:2], at=None) -> T
     -------
     TSModel
         The reduced model; it is *not* exact for the full error dynamics, see
-        `robust_reduced_design` for a controller that is nevertheless certified.
+        `fuzzypdc.synthesis.reduced.robust_reduced_design` for a controller that is
+        nevertheless certified against the full model.
     """
-    _, dropped = _split(model, keep)
+    _, dropped = split_premises(model, keep)
     at = dict(at or {})
     values = {model.names[j]: float(at.pop(model.names[j], 0.0)) for j in dropped}
     if at:
         raise InvalidInputError(f"at: {sorted(at)} are not dropped premises of the model")
     return model.fix_premises(values)
-
-
-@dataclass(frozen=True, eq=False)
-class ReducedDesign:
-    """A reduced-rule PDC design certified against the full T-S model (`robust_reduced_design`).
-
-    Attributes
-    ----------
-    model : TSModel
-        The controller's reduced model (its premises and firing strengths), ``r_c`` rules.
-    F : numpy.ndarray, shape (r_c, m, n)
-    P, X : numpy.ndarray, shape (n, n)
-        ``P = X^{-1}``, the Lyapunov matrix of the certificate.
-    decay_rate : float  [1/s]
-        ``alpha`` certified: ``V' <= -2 alpha V`` along the full model inside its bounds.
-    kept, dropped : tuple of str
-        Premise names kept in the controller / treated as plant-only uncertainty.
-    n_plant_vertices : int
-        Vertices of the full model the conditions cover.
-    success : bool
-        The solver answered and the numpy check of every block passed.
-    status, message : str
-    worst_eigenvalue : float
-        Largest eigenvalue over every condition block, recomputed from ``P`` and ``F`` (must be
-        < 0), relative to ``lambda_max(P)``.
-    n_blocks : int
-        Number of condition blocks.
-    solve_time : float  [s]
-        Wall time of the whole design (every bisection step).
-    n_solves : int
-    """
-
-    model: TSModel
-    F: np.ndarray
-    P: np.ndarray
-    X: np.ndarray
-    decay_rate: float
-    kept: tuple[str, ...]
-    dropped: tuple[str, ...]
-    n_plant_vertices: int
-    success: bool
-    status: str
-    message: str
-    worst_eigenvalue: float
-    n_blocks: int
-    solve_time: float
-    n_solves: int
-
-    @property
-    def n_rules(self) -> int:
-        """Rules of the controller."""
-        return self.model.n_rules
-
-    def controller(self, *, name: str | None = None, monitor: bool = True):
-        """The `~fuzzypdc.robot.controllers.pdc.PDCController` of this design.
-
-        Raises
-        ------
-        CertificationError
-            If the design did not pass its check.
-        """
-        from fuzzypdc.robot.controllers.pdc import (
-            PDCController,  # controllers depend on this module
-        )
-
-        if not self.success:
-            raise CertificationError(f"reduced design not certified: {self.message}")
-        idx = tuple(PREMISE_NAMES.index(nm) for nm in self.kept)
-        return PDCController(
-            self.model,
-            self.F,
-            premises=SelectedPremises(idx),
-            name=name or f"pdc-t1-{self.n_rules}r",
-            monitor=monitor,
-        )
-
-
-def robust_reduced_design(
-    model: TSModel,
-    *,
-    keep=PREMISE_NAMES[:2],
-    decay_rate: float | None = None,
-    e0=None,
-    input_bound: float | None = None,
-    region_box=None,
-    margin: float = 1e-6,
-    bounds: tuple[float, float] = (0.0, 100.0),
-    tol: float = 1e-3,
-    solver: str = "CLARABEL",
-) -> ReducedDesign:
-    """PDC gains over a subset of the premises, certified for the full T-S model.
-
-    Theorem (used here).  Split the premises of the full model into kept ones (grades
-    ``h_k``, ``k = 0..r_c-1``, rule order of `fuzzypdc.ts.model.rule_bits` over the kept premises)
-    and dropped ones (grades ``g_l``, ``l = 0..L-1``).  The product memberships factor, so the
-    full model is ``e' = sum_k sum_l h_k g_l (A_kl e + B_kl u)`` with ``A_kl, B_kl`` its vertex
-    matrices.  The controller ``u = -sum_j h_j F_j e`` uses the kept premises only, with the
-    plant's own grades ``h_j``; the dropped premises are plant-only (bounded, convex)
-    uncertainty.  The closed loop is
-
-        ``e' = sum_l g_l sum_k sum_j h_k h_j (A_kl - B_kl F_j) e``.
-
-    With ``X = P^{-1}``, ``M_j = F_j X``, ``Gamma^l_kj = He(A_kl X - B_kl M_j) + 2 alpha X``: if
-    for every ``l``
-
-        ``Gamma^l_kk < 0`` for all ``k`` and ``Gamma^l_kj + Gamma^l_jk <= 0`` for ``k < j``,
-
-    then ``V = e^T P e`` satisfies ``V' <= -2 alpha V`` wherever every premise (kept and
-    dropped) lies within its bounds, because for each ``l`` the inner double sum is the
-    Tanaka-Wang form with matched grades, and ``sum_l g_l (.)`` is a convex combination.  The
-    pairing never mixes different ``l`` and never needs ``Gamma^l_kj < 0`` for ``k != j`` (that
-    all-pairs form would be the imperfect-matching condition for the kept premises, which are
-    matched here).  With no premise dropped it is the Tanaka-Wang condition of the full model,
-    so both designs are compared on the same footing.
-
-    Conventions follow `fuzzypdc.synthesis`: strict inequalities as ``<= -margin I``; ``X >= I``
-    when the conditions are homogeneous; ``e0`` with ``[[1, e0^T], [e0, X]] >= 0``;
-    ``input_bound`` ``mu`` with ``[[X, M_k^T], [M_k, mu^2 I]] >= 0``; ``region_box`` with
-    ``X_ii <= b_i^2 - margin``.
-
-    Parameters
-    ----------
-    model : TSModel
-        The full model (the plant).
-    keep : sequence of str, keyword-only
-        Names of the controller's premises (default ``omega_R`` and ``v_R sinc(e_theta)``).
-    decay_rate : float, optional, keyword-only  [1/s]
-        Fixed ``alpha``; when None the largest one is found by bisection in ``bounds``.
-    e0 : array_like, shape (n,), optional, keyword-only
-    input_bound : float, optional, keyword-only
-    region_box : array_like, shape (n,), optional, keyword-only
-    margin : float, keyword-only
-    bounds : (float, float), keyword-only  [1/s]
-        Bisection interval of ``alpha``.
-    tol : float, keyword-only  [1/s]
-        Bisection tolerance.
-    solver : str, keyword-only
-        cvxpy solver name.
-
-    Returns
-    -------
-    ReducedDesign
-        ``success`` is False (and ``message`` says why) when no ``alpha`` in ``bounds`` is
-        feasible or the numpy check fails; the gains of a failed design are not to be used.
-    """
-    t0 = time.perf_counter()
-    kept, dropped = _split(model, keep)
-    n, m = model.n_states, model.n_inputs
-    vert = _vertex_table(model, kept, dropped)  # (r_c, L) -> full rule index
-    r_c, L = vert.shape
-    X = cp.Variable((n, n), symmetric=True)
-    Ms = [cp.Variable((m, n)) for _ in range(r_c)]
-    alpha = cp.Parameter(nonneg=True, value=0.0)
-    homogeneous = e0 is None and input_bound is None and region_box is None
-    cons = [X >> (np.eye(n) if homogeneous else margin * np.eye(n))]
-    I = -margin * np.eye(n)
-    for l in range(L):
-        G = {}
-        for k in range(r_c):
-            AX = model.A[vert[k, l]] @ X
-            for j in range(r_c):
-                S = AX - model.B[vert[k, l]] @ Ms[j]
-                G[k, j] = S + S.T + 2 * alpha * X
-        for k in range(r_c):
-            cons.append(G[k, k] << I)
-            for j in range(k + 1, r_c):
-                cons.append(G[k, j] + G[j, k] << I)
-    if e0 is not None:
-        e0 = check_finite("e0", as_array("e0", e0)).reshape(-1, 1)
-        cons.append(cp.bmat([[np.ones((1, 1)), e0.T], [e0, X]]) >> 0)
-    if input_bound is not None:
-        mu = check_positive("input_bound", input_bound)
-        for Mk in Ms:
-            cons.append(cp.bmat([[X, Mk.T], [Mk, mu**2 * np.eye(m)]]) >> 0)
-    if region_box is not None:
-        b = check_finite("region_box", as_array("region_box", region_box))
-        cons.append(cp.diag(X) <= b**2 - margin)
-    problem = cp.Problem(cp.Minimize(0), cons)
-    n_solves = 0
-
-    def attempt(a):
-        nonlocal n_solves
-        alpha.value = float(a)
-        n_solves += 1
-        try:
-            problem.solve(solver=solver)
-        except cp.error.SolverError as exc:
-            return f"solver_error ({exc})", None
-        if problem.status != cp.OPTIMAL:
-            return problem.status, None
-        Xv = 0.5 * (X.value + X.value.T)
-        return problem.status, (Xv, [Mk.value for Mk in Ms])
-
-    if decay_rate is not None:
-        a_best = check_positive("decay_rate", decay_rate, allow_zero=True)
-        status, sol = attempt(a_best)
-    else:
-        lo, hi = (float(x) for x in bounds)
-        status, sol = attempt(lo)
-        a_best = lo
-        if sol is not None:
-            while hi - lo > tol:
-                mid = 0.5 * (lo + hi)
-                st, s_mid = attempt(mid)
-                if s_mid is not None:
-                    lo, a_best, sol, status = mid, mid, s_mid, st
-                else:
-                    hi = mid
-    red = model.fix_premises({model.names[j]: model.premises[j].midpoint for j in dropped})
-    names_k = tuple(model.names[j] for j in kept)
-    names_d = tuple(model.names[j] for j in dropped)
-    n_blocks = L * r_c * (r_c + 1) // 2
-    if sol is None:
-        nan = np.full((n, n), np.nan)
-        return ReducedDesign(
-            model=red, F=np.full((r_c, m, n), np.nan), P=nan, X=nan, decay_rate=float("nan"),
-            kept=names_k, dropped=names_d, n_plant_vertices=model.n_rules, success=False,
-            status=str(status),
-            message=f"no feasible decay rate at alpha = {a_best:g} (solver status {status})",
-            worst_eigenvalue=float("nan"), n_blocks=n_blocks,
-            solve_time=time.perf_counter() - t0, n_solves=n_solves,
-        )  # fmt: skip
-    Xv, Mv = sol
-    P = np.linalg.inv(Xv)
-    P = 0.5 * (P + P.T)
-    F = np.stack([Mk @ P for Mk in Mv])
-    worst = reduced_certificate(model, F, P, keep=names_k, decay_rate=a_best)
-    ok = bool(worst < 0 and np.linalg.eigvalsh(P).min() > 0)
-    msg = (
-        f"{r_c}-rule controller over {list(names_k)} certified against the {model.n_rules}-"
-        f"vertex model with decay rate {a_best:.6g} 1/s (worst block eigenvalue "
-        f"{worst:.3g} lambda_max(P))"
-        if ok
-        else f"numpy check failed: worst block eigenvalue {worst:.3g} lambda_max(P) >= 0"
-    )
-    return ReducedDesign(
-        model=red, F=F, P=P, X=Xv, decay_rate=float(a_best), kept=names_k, dropped=names_d,
-        n_plant_vertices=model.n_rules, success=ok, status=str(status), message=msg,
-        worst_eigenvalue=float(worst), n_blocks=n_blocks, solve_time=time.perf_counter() - t0,
-        n_solves=n_solves,
-    )  # fmt: skip
-
-
-def reduced_certificate(model: TSModel, F, P, *, keep, decay_rate: float = 0.0) -> float:
-    """Recompute the conditions of `robust_reduced_design` with numpy, trusting no solver.
-
-    In the Lyapunov variables the blocks are ``Q^l_kj = He(P (A_kl - B_kl F_j)) + 2 alpha P``
-    (congruent to ``Gamma^l_kj`` through ``X``); the design is certified when
-    ``lambda_max(Q^l_kk) < 0`` and ``lambda_max(Q^l_kj + Q^l_jk) < 0`` for every ``l`` and
-    ``k < j``.
-
-    Parameters
-    ----------
-    model : TSModel
-        Full model.
-    F : array_like, shape (r_c, m, n)
-    P : array_like, shape (n, n)
-    keep : sequence of str
-    decay_rate : float  [1/s]
-
-    Returns
-    -------
-    float
-        Largest block eigenvalue divided by ``lambda_max(P)`` (certified when < 0).
-    """
-    kept, dropped = _split(model, keep)
-    vert = _vertex_table(model, kept, dropped)
-    r_c = vert.shape[0]
-    F = check_finite("F", as_array("F", F))
-    if F.shape != (r_c, model.n_inputs, model.n_states):
-        raise InvalidInputError(
-            f"F: expected shape ({r_c}, {model.n_inputs}, {model.n_states}) but found "
-            f"{tuple(F.shape)}"
-        )
-    P = as_array("P", P)
-    Acl = model.A[vert][:, :, None] - np.einsum("klab,jbc->kljac", model.B[vert], F)
-    PA = np.einsum("ab,kljbc->kljac", P, Acl)
-    Q = PA + np.swapaxes(PA, -1, -2) + 2 * decay_rate * P  # (r_c, L, r_c, n, n)
-    ks, js = np.triu_indices(r_c, k=1)
-    blocks = [Q[np.arange(r_c), :, np.arange(r_c)]]  # (r_c, L, n, n)
-    if ks.size:
-        blocks.append(Q[ks, :, js] + Q[js, :, ks])
-    worst = max(float(np.linalg.eigvalsh(b).max()) for b in blocks)
-    return worst / float(np.linalg.eigvalsh(P).max())
-
-
-def _split(model: TSModel, keep) -> tuple[list[int], list[int]]:
-    keep = [keep] if isinstance(keep, str) else list(keep)
-    unknown = [nm for nm in keep if nm not in model.names]
-    if unknown or not keep or len(set(keep)) != len(keep):
-        raise InvalidInputError(
-            f"keep: expected distinct names among the model's premises {list(model.names)} "
-            f"but found {keep}"
-        )
-    kept = [model.names.index(nm) for nm in keep]
-    if kept != sorted(kept):
-        raise InvalidInputError(f"keep: give the premises in the model's order {model.names}")
-    return kept, [j for j in range(model.n_premises) if j not in kept]
-
-
-def _vertex_table(model: TSModel, kept, dropped) -> np.ndarray:
-    bits = model.bits.astype(int)
-    k = np.zeros(model.n_rules, dtype=int)
-    for j in kept:
-        k = 2 * k + bits[:, j]
-    l = np.zeros(model.n_rules, dtype=int)
-    for j in dropped:
-        l = 2 * l + bits[:, j]
-    table = np.empty((2 ** len(kept), 2 ** len(dropped)), dtype=int)
-    table[k, l] = np.arange(model.n_rules)
-    return table
 
 
 def _pad(lo: float, hi: float) -> tuple[float, float]:

@@ -40,7 +40,7 @@ from fuzzypdc.robot.tracking import (
     robot_ts_model_from_premises,
 )
 from fuzzypdc.study.sweep import register_point
-from fuzzypdc.synthesis import SOLVER_ERROR, Design, SynthesisProblem
+from fuzzypdc.synthesis import UNDETERMINED, Design, SynthesisProblem
 from fuzzypdc.ts.model import TSModel
 
 __all__ = [
@@ -350,7 +350,7 @@ def design_point(
         )
     else:
         design = problem.solve(model.A, model.B, decay_rate=float(decay_rate))
-    if design.status == SOLVER_ERROR:
+    if design.status == UNDETERMINED and all(a.outcome == "failed" for a in design.attempts):
         raise SolverError(design.message)
     cert = design.certificate
     out = {
@@ -570,7 +570,7 @@ def _fast_problem(*, conditions, margin):
     key = ("fast", conditions, float(margin))
     problem = _PROBLEMS.get(key)
     if problem is None:
-        problem = FastSynthesis(16, 3, 2, conditions=conditions, margin=margin)
+        problem = FastSynthesis(16, 3, 2, conditions=conditions, margin=margin, fallback=None)
         _PROBLEMS[key] = problem
         _CACHE_STATS["problem_builds"] += 1
     else:
@@ -587,7 +587,14 @@ def _problem(*, conditions, margin, solver, fallback) -> SynthesisProblem:
     problem = _PROBLEMS.get(key)
     if problem is None:
         problem = SynthesisProblem(
-            16, 3, 2, solver=solver, fallback=fallback, conditions=conditions, margin=margin
+            16,
+            3,
+            2,
+            backend="cvxpy",
+            solver=solver,
+            fallback=fallback,
+            conditions=conditions,
+            margin=margin,
         )
         _PROBLEMS[key] = problem
         _CACHE_STATS["problem_builds"] += 1

@@ -765,7 +765,7 @@ def _map_entry(d, required: float) -> dict:
     return {
         "feasible": bool(best is not None and best >= required),
         "best_decay": best,
-        "status": d.status if d.certified or d.status != "optimal" else "uncertified",
+        "status": d.status,
     }
 
 

@@ -47,7 +47,7 @@ The controller's grades ``k_j`` are not the plant's ``w_j``.  Two certificates a
 ``"all-pairs"``: ``Gamma_ij < 0`` for every ``i, j`` (SPEC section 7), grade-independent, through
 `fuzzypdc.synthesis` (``V' = sum_ij w_i k_j x' Gamma_ij x < 0`` for any convex ``w`` and ``k``).
 
-``"membership-dependent"`` (implemented here with cvxpy), in the style of the imperfect premise
+``"membership-dependent"``, in the style of the imperfect premise
 matching conditions of Lam and Narimani [2]_, which Lam and Seneviratne [1]_ use for interval
 type-2 systems.  Theorem (as implemented, with proof so that it can be checked): let
 ``rho_j >= 0`` be constants with ``k_j(z) >= rho_j w_j(z)`` for every ``z`` in the region.  If
@@ -94,69 +94,24 @@ References
 from __future__ import annotations
 
 import time
-import warnings
 from dataclasses import dataclass, field, replace
 
-import cvxpy as cp
 import numpy as np
 
-from fuzzypdc._validation import as_array, check_finite, check_keywords, check_shape
+from fuzzypdc._validation import as_array, check_finite, check_shape
 from fuzzypdc.errors import CertificationError, InfeasibleLMIError, InvalidInputError, SolverError
-from fuzzypdc.synthesis import (
-    CHECK_REL_TOL,
-    BlockCheck,
-    Certificate,
-    Cone,
-    Design,
-    Disc,
-    Strip,
-    SynthesisOptions,
-    synthesize,
-)
-from fuzzypdc.ts.it2 import (
-    IT2TSModel,
-    RatioBounds,
-    RatioCheck,
-    _check_weight,
-    check_ratio_bounds,
-)
+from fuzzypdc.synthesis._protocol import Solver
+from fuzzypdc.synthesis.certificate import CHECK_REL_TOL, Certificate, at_decay_rate, check
+from fuzzypdc.synthesis.conditions import Conditions
+from fuzzypdc.synthesis.options import SynthesisOptions
+from fuzzypdc.synthesis.result import Design
+from fuzzypdc.synthesis.status import CERTIFIED, INFEASIBLE, UNDETERMINED
+from fuzzypdc.ts.it2 import IT2TSModel, RatioBounds, RatioCheck, _check_weight, check_ratio_bounds
 
-__all__ = [
-    "MATCHING_CONDITIONS",
-    "IT2Design",
-    "synthesize_it2",
-    "certify_it2",
-]
+__all__ = ["MATCHING_CONDITIONS", "IT2Design", "synthesize_it2", "certify_it2"]
 
 #: Certificates for imperfect premise matching that `synthesize_it2` offers.
 MATCHING_CONDITIONS = ("membership-dependent", "all-pairs")
-
-_OK, _INFEASIBLE, _INACCURATE, _UNCERTIFIED, _SOLVER_ERROR = (
-    "optimal",
-    "infeasible",
-    "inaccurate",
-    "uncertified",
-    "solver_error",
-)
-#: A solve whose answer fails the check is retried with the strictness margin this much larger.
-_RETRY_MARGIN = 100.0
-_SCS_OPTIONS = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 50_000}
-_MAX_BISECTIONS = 60
-
-
-# --------------------------------------------------------------------------------------------
-# premises and model
-# --------------------------------------------------------------------------------------------
-
-
-# --------------------------------------------------------------------------------------------
-# ratio bounds
-# --------------------------------------------------------------------------------------------
-
-
-# --------------------------------------------------------------------------------------------
-# design
-# --------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -166,8 +121,8 @@ class IT2Design:
     Attributes
     ----------
     success, status, message
-        As `fuzzypdc.synthesis.Design`; ``status`` is ``"optimal"`` only when the solver
-        reported optimal and the independent check passed.
+        As `fuzzypdc.synthesis.Design`: ``status`` is ``"certified"`` only when the independent
+        check passed (and, membership-dependent, the ratio check too).
     matching : str
         ``"membership-dependent"`` or ``"all-pairs"``.
     relaxation : str
@@ -214,6 +169,7 @@ class IT2Design:
     solve_time: float = 0.0
     total_time: float = 0.0
     details: dict = field(default_factory=dict)
+    problem: Conditions | None = None
 
     @property
     def conditions(self) -> str:
@@ -223,7 +179,12 @@ class IT2Design:
     @property
     def certified(self) -> bool:
         """Solver optimal, LMI blocks certified and (membership-dependent) ratio check passed."""
-        ok = self.status == _OK and self.certificate is not None and self.certificate.passed
+        ok = (
+            self.status == CERTIFIED
+            and self.certificate is not None
+            and self.certificate.passed
+            and self.F is not None
+        )
         if self.matching == "membership-dependent":
             ok = ok and self.ratio_check is not None and self.ratio_check.passed
         return ok
@@ -232,9 +193,9 @@ class IT2Design:
         """Return ``self`` if certified, otherwise raise the matching error."""
         if self.certified:
             return self
-        if self.status == _INFEASIBLE:
+        if self.status == INFEASIBLE:
             raise InfeasibleLMIError(self.message)
-        if self.status == _UNCERTIFIED:
+        if self.certificate is not None:
             raise CertificationError(self.message)
         raise SolverError(self.message)
 
@@ -264,7 +225,7 @@ class IT2Design:
             "ratio_check": None if self.ratio_check is None else self.ratio_check.to_dict(),
             "certificate": None if self.certificate is None else self.certificate.to_dict(),
             "solver": self.solver,
-            "attempts": [list(a) for a in self.attempts],
+            "attempts": [a.to_dict() for a in self.attempts],
             "build_time": self.build_time,
             "solve_time": self.solve_time,
             "total_time": self.total_time,
@@ -285,29 +246,36 @@ _THEOREM = {
     "all-pairs": "Gamma_ij < 0 for all i, j: valid for any controller grades (SPEC section 7)",
 }
 
-_IT2_KEYWORDS = (
-    "matching",
-    "relaxation",
-    "weight_m",
-    "objective",
-    "decay_rate",
-    "Q",
-    "R",
-    "e0",
-    "input_bound",
-    "pole_region",
-    "region_box",
-    "margin",
-    "solver",
-    "fallback",
-    "max_decay_bounds",
-    "tol",
-    "scaling",
-)
 
-
-def synthesize_it2(model: IT2TSModel, **kwargs) -> IT2Design:
+def synthesize_it2(
+    model: IT2TSModel,
+    *,
+    matching: str = "membership-dependent",
+    relaxation: str = "tanaka-wang",
+    weight_m: float = 0.5,
+    objective: str = "feasibility",
+    decay_rate: float | None = None,
+    Q=None,
+    R=None,
+    e0=None,
+    input_bound: float | None = None,
+    pole_region=None,
+    region_box=None,
+    margin: float = 1e-6,
+    backend: str = "conic",
+    solver: str = "CLARABEL",
+    fallback: str | None = "SCS",
+    scaling="auto",
+    max_decay_bounds: tuple[float, float] = (0.0, 100.0),
+    tol: float = 1e-3,
+    diagnose: bool = True,
+) -> IT2Design:
     """Design IT2 PDC gains certified for imperfect premise matching.
+
+    The controller measures the premises and blends its lower and upper firing strengths
+    (``k_j = (1 - m) h_j^lower + m h_j^upper``).  Both certificates assume that the premise
+    values the controller evaluates are the plant's own (the footprint covers the plant's
+    *grades*, not errors in the premise *values*); see the module docstring.
 
     Parameters
     ----------
@@ -319,35 +287,22 @@ def synthesize_it2(model: IT2TSModel, **kwargs) -> IT2Design:
     weight_m : float, keyword-only
         Weight of the upper firing strengths in the controller, in ``[0, 1]`` (default 1/2).
     objective, decay_rate, Q, R, e0, input_bound, pole_region, region_box, margin
-        As in `fuzzypdc.synthesis.synthesize` (keyword-only).
-    solver, fallback, max_decay_bounds, tol
-        As in `fuzzypdc.synthesis.synthesize`.
-    scaling : array_like, shape (n,), optional, keyword-only
-        Solve in the scaled state ``e = D e~``, ``D = diag(scaling)`` (for the robot the error
-        box): it conditions the problem without changing its feasible set.  ``F``, ``P`` and
-        ``Y`` are mapped back and every block is checked again on the original model.
+        The conditions, as in `fuzzypdc.synthesis.synthesize` (keyword-only).
+    backend, solver, fallback, scaling, max_decay_bounds, tol, diagnose
+        How to solve, as in `fuzzypdc.synthesis.synthesize` (keyword-only).
 
     Returns
     -------
     IT2Design
         ``design.certified`` says whether ``F`` and ``P`` may be used.
-
-    Notes
-    -----
-    A solve whose answer is inaccurate or fails the check (a cost optimum lies on the boundary
-    of the LMIs, where the blocks are only ``margin`` from zero) is repeated once with every
-    strict block imposed at ``100 margin``; the attempts are listed in ``design.attempts``.
     """
     t0 = time.perf_counter()
-    check_keywords("synthesize_it2", kwargs, _IT2_KEYWORDS)
     if not isinstance(model, IT2TSModel):
         raise InvalidInputError(
             f"model: expected an IT2TSModel but found {type(model).__name__}; build one with "
-            "robot_it2_model or IT2TSModel.from_sector_nonlinearity"
+            "IT2TSModel.from_sector_nonlinearity (or the robot's robot_it2_model)"
         )
-    matching = kwargs.pop("matching", "membership-dependent")
-    relaxation = kwargs.pop("relaxation", "tanaka-wang")
-    m = _check_weight(kwargs.pop("weight_m", 0.5))
+    m = _check_weight(weight_m)
     if matching not in MATCHING_CONDITIONS:
         raise InvalidInputError(
             f"matching: expected one of {', '.join(MATCHING_CONDITIONS)} but found {matching!r}"
@@ -356,49 +311,42 @@ def synthesize_it2(model: IT2TSModel, **kwargs) -> IT2Design:
         raise InvalidInputError(
             f"relaxation: expected 'tanaka-wang' or 'tuan' but found {relaxation!r}"
         )
+    opts = SynthesisOptions.create(
+        model.n_rules,
+        model.n_states,
+        model.n_inputs,
+        conditions="all-pairs" if matching == "all-pairs" else relaxation,
+        objective=objective, decay_rate=decay_rate, Q=Q, R=R, e0=e0, input_bound=input_bound,
+        pole_region=pole_region, region_box=region_box, margin=margin, backend=backend,
+        solver=solver, fallback=fallback, scaling=scaling, max_decay_bounds=max_decay_bounds,
+        tol=tol, diagnose=diagnose,
+    )  # fmt: skip
     if matching == "all-pairs":
-        d = synthesize(model.outer, conditions="all-pairs", **kwargs)
-        return _from_design(d, model, m)
-    solver = str(kwargs.pop("solver", "CLARABEL")).upper()
-    fallback = kwargs.pop("fallback", "SCS")
-    fallback = None if fallback is None else str(fallback).upper()
-    bounds = kwargs.pop("max_decay_bounds", (0.0, 100.0))
-    tol = float(kwargs.pop("tol", 1e-3))
-    scaling = kwargs.pop("scaling", None)
-    r, n, mi = model.n_rules, model.n_states, model.n_inputs
-    opts = SynthesisOptions.create(r, n, mi, conditions="all-pairs", **kwargs)
-    ratio = model.ratio_bounds(m)
-    rcheck = check_ratio_bounds(model, ratio.rho, m)
-    D = _scaling(scaling, n)
-    A, B, sopts = model.A, model.B, opts
-    if D is not None:
-        A, B, sopts = _scaled_problem(model.A, model.B, opts, D)
-    prob = _MFProblem(A, B, ratio.rho, sopts, relaxation, solver, fallback)
-    if opts.objective == "max-decay":
-        design = prob.max_decay(bounds, tol)
+        cond = Conditions(opts)
+        ratio = rcheck = None
     else:
-        design = prob.solve(opts.decay_rate or 0.0)
-    if D is not None:
-        design = _unscale(design, D, model, ratio.rho, opts)
-    design = replace(
-        design,
-        weight_m=m,
-        footprint=model.footprint(),
-        ratio=ratio,
-        ratio_check=rcheck,
-        total_time=time.perf_counter() - t0,
-    )
-    if design.status == _OK and not rcheck.passed:
-        design = replace(
-            design,
+        ratio = model.ratio_bounds(m)
+        rcheck = check_ratio_bounds(model, ratio.rho, m)
+        cond = Conditions(opts, matching="membership-dependent", rho=ratio.rho)
+    solver_ = Solver(cond)
+    if opts.objective == "max-decay":
+        design = solver_.max_decay(model.A, model.B)
+    else:
+        design = solver_.solve(model.A, model.B, opts.decay_rate or 0.0)
+    out = _from_design(design, model, m, matching, relaxation, ratio, rcheck)
+    if out.status == CERTIFIED and rcheck is not None and not rcheck.passed:
+        out = replace(
+            out,
             success=False,
-            status=_UNCERTIFIED,
+            status=UNDETERMINED,
+            F=None,
+            P=None,
             message=(
                 f"k_j >= rho_j w_j fails on the check sample (min slack {rcheck.min_slack:.3g} "
                 f"at rule {rcheck.worst_rule}); the LMIs hold but their premise is false"
             ),
         )
-    return design
+    return replace(out, total_time=time.perf_counter() - t0)
 
 
 def certify_it2(design: IT2Design, model: IT2TSModel, *, rel_tol: float = CHECK_REL_TOL):
@@ -410,449 +358,33 @@ def certify_it2(design: IT2Design, model: IT2TSModel, *, rel_tol: float = CHECK_
     """
     if design.F is None or design.P is None:
         raise InvalidInputError(f"certify_it2: the design has no gains ({design.message})")
-    opts = design.options
-    if opts.objective == "max-decay":
-        opts = replace(opts, objective="feasibility", decay_rate=design.decay_rate)
-    else:
-        opts = replace(opts, decay_rate=design.decay_rate)
+    cond = at_decay_rate(design.problem, design.decay_rate)
+    A, B = model.A, model.B
     if design.matching == "all-pairs":
-        from fuzzypdc.synthesis import certify
-
-        return certify(
-            (design.F, design.P), model.outer, rel_tol=rel_tol, **_certify_kwargs(opts)
-        ), None
-    cert = _mf_certify(
-        model.A,
-        model.B,
-        design.F,
-        design.P,
-        design.Y,
-        design.ratio.rho,
-        opts,
-        design.relaxation,
-        rel_tol,
-    )
+        return check(cond, A, B, design.F, design.P, rel_tol=rel_tol), None
+    Y = check_finite("Y", check_shape("Y", as_array("Y", design.Y), (model.n_rules, None, None)))
+    cert = check(cond, A, B, design.F, design.P, Y=Y, rel_tol=rel_tol)
     return cert, check_ratio_bounds(model, design.ratio.rho, design.weight_m, seed=2024)
 
 
-# --------------------------------------------------------------------------------------------
-# the membership-dependent LMI problem
-# --------------------------------------------------------------------------------------------
-
-
-class _MFProblem:
-    """cvxpy problem of (C1), (C2) and the objective's blocks, built once per model and rho."""
-
-    def __init__(self, A, B, rho, opts: SynthesisOptions, relaxation, solver, fallback):
-        t0 = time.perf_counter()
-        self.A, self.B, self.rho, self.opts, self.relaxation = A, B, rho, opts, relaxation
-        self.solver, self.fallback = solver, fallback
-        r, n, m = opts.n_rules, opts.n_states, opts.n_inputs
-        self.alpha = cp.Parameter(nonneg=True, value=0.0, name="alpha")
-        X = cp.Variable((n, n), symmetric=True, name="X")
-        M = [cp.Variable((m, n), name=f"M_{j}") for j in range(r)]
-        Y = [cp.Variable((n, n), symmetric=True, name=f"Y_{i}") for i in range(r)]
-        self.X, self.M, self.Y = X, M, Y
-        AX = [A[i] @ X for i in range(r)]
-        aX = 2 * self.alpha * X
-        cache: dict = {}
-
-        def gamma(i, j):
-            if (i, j) not in cache:
-                G = AX[i] - B[i] @ M[j]
-                cache[i, j] = G + G.T + aX
-            return cache[i, j]
-
-        def local(i):
-            return AX[i] - B[i] @ M[i]
-
-        # the strictness margin is a parameter so that a retry with a larger one re-solves
-        # without re-compiling
-        self.eps = cp.Parameter(nonneg=True, value=opts.margin, name="margin")
-        blocks = [
-            blk
-            for fam in _mf_families(opts, X, M, Y, rho, relaxation, gamma, local, cp.bmat)
-            for _, blk in fam[2]
-        ]
-        cons = [X >> (np.eye(n) if opts.homogeneous else opts.margin * np.eye(n))]
-        cons += [blk << -self.eps * np.eye(blk.shape[0]) for blk in blocks]
-        if opts.region_box is not None:
-            cons.append(cp.diag(X) <= opts.region_box**2 - opts.margin)
-        if opts.objective == "guaranteed-cost":
-            self.gamma = cp.Variable(name="gamma")
-            e0 = opts.e0.reshape(-1, 1)
-            g = cp.reshape(self.gamma, (1, 1), order="C")
-            lmi = cp.bmat([[g, e0.T], [e0, X]]) >> 0
-            self.problem = cp.Problem(cp.Minimize(self.gamma), cons + [lmi])
-        else:
-            self.problem = cp.Problem(cp.Minimize(0), cons)
-        self.build_time = time.perf_counter() - t0
-
-    def solve(self, alpha: float) -> IT2Design:
-        t0 = time.perf_counter()
-        self.alpha.value = float(alpha)
-        attempts: list = []
-        solve_time = 0.0
-        last = None
-        # An answer on the boundary of the LMIs (a cost optimum, or a nearly infeasible
-        # problem) may be inaccurate or miss the check's relative tolerance; the retry imposes
-        # every strict block with a margin _RETRY_MARGIN times larger.
-        for factor in (1.0, _RETRY_MARGIN):
-            self.eps.value = self.opts.margin * factor
-            for k, name in enumerate([self.solver] + ([self.fallback] if self.fallback else [])):
-                status, dt = _run(self.problem, name)
-                solve_time += dt
-                label = name if factor == 1.0 else f"{name} (margin x{factor:g})"
-                attempts.append((label, status))
-                if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-                    if last is None or last.status == _INFEASIBLE:
-                        last = self._failed(_INFEASIBLE, alpha, attempts, solve_time, "infeasible")
-                    if status == cp.INFEASIBLE or k > 0:
-                        break
-                    continue
-                if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self.X.value is None:
-                    if last is None:
-                        last = self._failed(
-                            _SOLVER_ERROR, alpha, attempts, solve_time, f"{name}: {status}"
-                        )
-                    continue
-                last = self._result(status, name, alpha, attempts, solve_time)
-                if last.status == _OK:
-                    break
-            if last is not None and last.status in (_OK, _INFEASIBLE):
-                break
-        return replace(
-            last,
-            attempts=tuple(attempts),
-            build_time=self.build_time,
-            solve_time=solve_time,
-            total_time=time.perf_counter() - t0,
-        )
-
-    def max_decay(self, bounds, tol) -> IT2Design:
-        lo, hi = (float(b) for b in bounds)
-        if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo < hi) or tol <= 0:
-            raise InvalidInputError(
-                f"max_decay_bounds: expected 0 <= lo < hi and tol > 0 but found {bounds!r}, {tol!r}"
-            )
-        n_solves = 0
-        best = self.solve(lo)
-        n_solves += 1
-        if best.status != _OK:
-            return replace(best, message=f"not certified even at alpha = {lo:g}: {best.message}")
-        top = self.solve(hi)
-        n_solves += 1
-        at_upper = top.status == _OK
-        if at_upper:
-            best, lo = top, hi
-        else:
-            for _ in range(_MAX_BISECTIONS):
-                if hi - lo <= tol:
-                    break
-                mid = 0.5 * (lo + hi)
-                d = self.solve(mid)
-                n_solves += 1
-                if d.status == _OK:
-                    best, lo = d, mid
-                else:
-                    hi = mid
-        return replace(
-            best,
-            decay_rate=lo,
-            message=f"largest certified decay rate alpha = {lo:.6g} 1/s (membership-dependent); "
-            f"alpha = {hi:.6g} not certified (tolerance {tol:g})",
-            details={
-                "bracket": [lo, hi],
-                "tol": tol,
-                "n_solves": n_solves,
-                "at_upper_bound": at_upper,
-            },
-        )
-
-    def _result(self, status, name, alpha, attempts, solve_time) -> IT2Design:
-        opts = replace(self.opts, decay_rate=alpha)
-        X = 0.5 * (self.X.value + self.X.value.T)
-        M = np.stack([np.asarray(v.value, dtype=float) for v in self.M])
-        Y = np.stack([0.5 * (v.value + v.value.T) for v in self.Y])
-        try:
-            P = np.linalg.inv(X)
-            P = 0.5 * (P + P.T)
-        except np.linalg.LinAlgError:
-            return self._failed(_UNCERTIFIED, alpha, attempts, solve_time, "X is singular")
-        F = M @ P
-        cert = _mf_certify(self.A, self.B, F, P, Y, self.rho, opts, self.relaxation, CHECK_REL_TOL)
-        if status == cp.OPTIMAL and cert.passed:
-            st, msg = _OK, f"certified by {name}: {cert.message}"
-        elif status == cp.OPTIMAL:
-            st, msg = _UNCERTIFIED, f"{name} optimal but the check failed: {cert.message}"
-        else:
-            st, msg = _INACCURATE, f"{name} inaccurate ({status}); check: {cert.message}"
-        return IT2Design(
-            success=st == _OK,
-            status=st,
-            message=msg,
-            matching="membership-dependent",
-            relaxation=self.relaxation,
-            options=opts,
-            weight_m=0.5,
-            footprint=[],
-            F=F,
-            P=P,
-            X=X,
-            Y=Y,
-            certificate=cert,
-            decay_rate=alpha,
-            cost_bound=cert.cost_bound,
-            solver=name,
-            attempts=tuple(attempts),
-        )
-
-    def _failed(self, status, alpha, attempts, solve_time, what) -> IT2Design:
-        hint = (
-            "try a smaller decay rate, matching='membership-dependent' with relaxation='tuan', "
-            "or a narrower path family"
-        )
-        return IT2Design(
-            success=False,
-            status=status,
-            message=f"the membership-dependent LMIs with decay rate {alpha:g} are {what}; {hint}",
-            matching="membership-dependent",
-            relaxation=self.relaxation,
-            options=replace(self.opts, decay_rate=alpha),
-            weight_m=0.5,
-            footprint=[],
-            decay_rate=alpha,
-            solver=attempts[-1][0] if attempts else None,
-            attempts=tuple(attempts),
-            solve_time=solve_time,
-        )
-
-
-def _mf_families(o, X, M, Y, rho, relaxation, gamma, local, bmat) -> list:
-    """Condition families ``(name, strict, [(indices, block <= 0)])`` for cvxpy or numpy.
-
-    The same code builds the LMIs and the certificate, so both state the same conditions.
-    """
-    r, m = o.n_rules, o.n_inputs
-    cost = o.objective == "guaranteed-cost"
-    if cost:
-        Qh, Rh = _sqrtm_psd(o.Q), _sqrtm_psd(o.R)
-
-    def with_cost(sym, cx, terms):
-        # sym + cx X Q X + sum c_k M_k' R M_k <= 0 as a Schur complement (zero weights dropped)
-        if not cost:
-            return sym
-        cols = [(cx, Qh @ X)] + [(c, Rh @ M[k]) for c, k in terms]
-        cols = [(c, G) for c, G in cols if c > 0]
-        if not cols:
-            return sym
-        rows = [[sym] + [np.sqrt(c) * G.T for c, G in cols]]
-        for a, (c, G) in enumerate(cols):
-            row = [np.sqrt(c) * G]
-            for b, (_, Gb) in enumerate(cols):
-                row.append(-np.eye(G.shape[0]) if a == b else np.zeros((G.shape[0], Gb.shape[0])))
-            rows.append(row)
-        return bmat(rows)
-
-    def T(i, j):
-        return rho[j] * gamma(i, j) + (1.0 - rho[j]) * Y[i]
-
-    fams = [
-        (
-            "mf_C1" if not cost else "mf_cost_C1",
-            True,
-            [
-                ((i, j), with_cost(gamma(i, j) - Y[i], 1.0, [(1.0, j)]))
-                for i in range(r)
-                for j in range(r)
-            ],
-        ),
-        (
-            "mf_T_ii" if not cost else "mf_cost_T_ii",
-            True,
-            [((i,), with_cost(T(i, i), rho[i], [(rho[i], i)])) for i in range(r)],
-        ),
-    ]
-    if r > 1 and relaxation == "tanaka-wang":
-        fams.append(
-            (
-                "mf_T_ij+T_ji" if not cost else "mf_cost_T_ij",
-                False,
-                [
-                    (
-                        (i, j),
-                        with_cost(T(i, j) + T(j, i), rho[i] + rho[j], [(rho[j], j), (rho[i], i)]),
-                    )
-                    for i in range(r)
-                    for j in range(i + 1, r)
-                ],
-            )
-        )
-    elif r > 1:
-        t = 2.0 / (r - 1)
-        fams.append(
-            (
-                "mf_tuan_ij" if not cost else "mf_cost_tuan_ij",
-                True,
-                [
-                    (
-                        (i, j),
-                        with_cost(
-                            t * T(i, i) + T(i, j) + T(j, i),
-                            (t + 1.0) * rho[i] + rho[j],
-                            [((t + 1.0) * rho[i], i), (rho[j], j)],
-                        ),
-                    )
-                    for i in range(r)
-                    for j in range(r)
-                    if i != j
-                ],
-            )
-        )
-    if o.input_bound is not None or o.region_box is not None:
-        e0 = o.e0.reshape(-1, 1)
-        fams.append(("e0-in-ellipsoid", False, [((), -bmat([[np.ones((1, 1)), e0.T], [e0, X]]))]))
-    if o.input_bound is not None:
-        mu2 = o.input_bound**2 * np.eye(m)
-        fams.append(
-            ("input-bound", False, [((i,), -bmat([[X, M[i].T], [M[i], mu2]])) for i in range(r)])
-        )
-    for reg in o.pole_region:
-        fams.append(_region_family(reg, r, X, local, bmat))
-    return fams
-
-
-def _region_family(reg, r, X, local, bmat):
-    blocks = []
-    for i in range(r):
-        W = local(i)
-        H = W + W.T
-        if isinstance(reg, Strip):
-            blk, name = H + 2 * reg.a * X, f"strip(a={reg.a:g})"
-        elif isinstance(reg, Disc):
-            C = reg.q * X + W
-            blk, name = (
-                bmat([[-reg.rho * X, C], [C.T, -reg.rho * X]]),
-                (f"disc(q={reg.q:g}, rho={reg.rho:g})"),
-            )
-        elif isinstance(reg, Cone):
-            s, c = np.sin(reg.theta), np.cos(reg.theta)
-            D = W - W.T
-            blk, name = bmat([[s * H, c * D], [-c * D, s * H]]), f"cone(theta={reg.theta:g})"
-        blocks.append(((i,), blk))
-    return (name, True, blocks)
-
-
-def _mf_certify(A, B, F, P, Y, rho, o, relaxation, rel_tol) -> Certificate:
-    """Numpy-only check of ``(F, P, Y)`` against (C1), (C2) and the objective's blocks."""
-    P = 0.5 * (np.asarray(P, dtype=float) + np.asarray(P, dtype=float).T)
-    alpha = float(o.decay_rate or 0.0)
-    lam_P = np.linalg.eigvalsh(P)
-    P_ok = lam_P[0] > rel_tol * np.abs(lam_P).max()
-    blocks: list[BlockCheck] = []
-    worst = ("P", (), float(-lam_P[0]), not P_ok, np.inf if not P_ok else -np.inf)
-    cost_bound = None if o.e0 is None else float(o.e0 @ P @ o.e0)
-    if P_ok:
-        X = np.linalg.inv(P)
-        X = 0.5 * (X + X.T)
-        M = F @ X
-        G = (A @ X)[:, None] - B[:, None] @ M[None, :]
-        Gam = G + G.swapaxes(-1, -2) + 2 * alpha * X
-        fams = _mf_families(
-            o,
-            X,
-            list(M),
-            list(Y),
-            rho,
-            relaxation,
-            lambda i, j: Gam[i, j],
-            lambda i: G[i, i],
-            np.block,
-        )
-        if o.region_box is not None:
-            fams.append(
-                (
-                    "region-box",
-                    False,
-                    [
-                        ((k,), np.array([[X[k, k] - o.region_box[k] ** 2]]))
-                        for k in range(o.n_states)
-                    ],
-                )
-            )
-        for name, strict, blks in fams:
-            stack = np.stack([0.5 * (b + b.T) for _, b in blks])
-            lam = np.linalg.eigvalsh(stack)
-            lam_max, scale = lam[:, -1], np.abs(lam).max(axis=1)
-            ok = lam_max < -rel_tol * scale if strict else lam_max <= rel_tol * scale
-            chk = BlockCheck(
-                name, strict, tuple(tuple(ix) for ix, _ in blks), lam_max, scale, bool(ok.all())
-            )
-            blocks.append(chk)
-            w = chk.worst
-            rel = lam_max[w] / max(scale[w], np.finfo(float).tiny)
-            cand = (name, chk.indices[w], float(lam_max[w]), not chk.passed, rel)
-            if (cand[3], cand[4]) > (worst[3], worst[4]):
-                worst = cand
-    passed = bool(P_ok and all(b.passed for b in blocks))
-    failed = [b.family for b in blocks if not b.passed]
-    if not P_ok:
-        message = f"P is not positive definite (lambda_min(P) = {lam_P[0]:.3g})"
-    elif failed:
-        message = f"blocks violated: {', '.join(failed)}; worst {worst[0]} at {worst[1]}"
-    else:
-        message = (
-            f"lambda_min(P) = {lam_P[0]:.3g}; worst block {worst[0]} at {worst[1]} with "
-            f"lambda_max = {worst[2]:.3g} (relative tolerance {rel_tol:g})"
-        )
-    return Certificate(
-        passed=passed,
-        lambda_min_P=float(lam_P[0]),
-        blocks=tuple(blocks),
-        worst_family=worst[0],
-        worst_index=tuple(int(k) for k in worst[1]),
-        worst_lambda_max=float(worst[2]),
-        margin=float(-worst[2]),
-        rel_tol=rel_tol,
-        cost_bound=cost_bound,
-        decay_rate=alpha,
-        message=message,
-    )
-
-
-# --------------------------------------------------------------------------------------------
-# helpers
-# --------------------------------------------------------------------------------------------
-
-
-def _run(problem, name) -> tuple[str, float]:
-    kwargs = {"solver": name}
-    if name == "SCS":
-        kwargs.update(_SCS_OPTIONS)
-    t0 = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            problem.solve(**kwargs)
-        status = str(problem.status)
-    except cp.error.SolverError:
-        status = _SOLVER_ERROR
-    return status, time.perf_counter() - t0
-
-
-def _from_design(d: Design, model: IT2TSModel, m: float) -> IT2Design:
+def _from_design(
+    d: Design, model: IT2TSModel, m: float, matching, relaxation, ratio, rcheck
+) -> IT2Design:
     return IT2Design(
         success=d.success,
         status=d.status,
         message=d.message,
-        matching="all-pairs",
-        relaxation="none",
+        matching=matching,
+        relaxation=relaxation if matching == "membership-dependent" else "none",
         options=d.options,
         weight_m=m,
         footprint=model.footprint(),
         F=d.F,
         P=d.P,
         X=d.X,
+        Y=d.Y,
+        ratio=ratio,
+        ratio_check=rcheck,
         certificate=d.certificate,
         decay_rate=d.decay_rate,
         cost_bound=d.cost_bound,
@@ -862,78 +394,5 @@ def _from_design(d: Design, model: IT2TSModel, m: float) -> IT2Design:
         solve_time=d.solve_time,
         total_time=d.total_time,
         details=dict(d.details),
+        problem=d.problem,
     )
-
-
-def _certify_kwargs(o: SynthesisOptions) -> dict:
-    out = {"conditions": "all-pairs", "decay_rate": o.decay_rate}
-    if o.objective == "guaranteed-cost":
-        out.update(objective="guaranteed-cost", Q=o.Q, R=o.R)
-    for key in ("e0", "input_bound", "region_box"):
-        if getattr(o, key) is not None:
-            out[key] = getattr(o, key)
-    if o.pole_region:
-        out["pole_region"] = o.pole_region
-    return out
-
-
-def _scaling(scaling, n: int):
-    if scaling is None:
-        return None
-    D = check_finite("scaling", check_shape("scaling", as_array("scaling", scaling), (n,)))
-    if (D <= 0).any():
-        raise InvalidInputError(f"scaling: expected positive numbers but found {D.tolist()}")
-    return None if np.allclose(D, 1.0) else D.copy()
-
-
-def _scaled_problem(A, B, opts: SynthesisOptions, D):
-    """Model and options in ``e = D e~``: ``A~ = D^-1 A D``, ``B~ = D^-1 B``, ``Q~ = D Q D``."""
-    Di = 1.0 / D
-    As = Di[:, None] * A * D[None, :]
-    Bs = Di[:, None] * B
-    changes = {}
-    if opts.e0 is not None:
-        changes["e0"] = opts.e0 * Di
-    if opts.region_box is not None:
-        changes["region_box"] = opts.region_box * Di
-    if opts.Q is not None:
-        changes["Q"] = D[:, None] * opts.Q * D[None, :]
-    return As, Bs, replace(opts, **changes)
-
-
-def _unscale(design: IT2Design, D, model: IT2TSModel, rho, opts) -> IT2Design:
-    """Map a scaled solution back and certify it again on the original model."""
-    opts = replace(opts, decay_rate=design.decay_rate)
-    if design.F is None or design.P is None:
-        return replace(design, options=opts)
-    Di = 1.0 / D
-    F = design.F * Di[None, None, :]
-    P = Di[:, None] * design.P * Di[None, :]
-    X = D[:, None] * design.X * D[None, :]
-    Y = D[None, :, None] * design.Y * D[None, None, :]
-    cert = _mf_certify(model.A, model.B, F, P, Y, rho, opts, design.relaxation, CHECK_REL_TOL)
-    status, message = design.status, design.message
-    if status == _OK and not cert.passed:
-        status = _UNCERTIFIED
-        message = f"the scaled solution fails the check on the original model: {cert.message}"
-    elif status == _OK:
-        message = f"{message} (solved in the state scaled by {D.tolist()}; checked unscaled)"
-    return replace(
-        design,
-        F=F,
-        P=P,
-        X=X,
-        Y=Y,
-        certificate=cert,
-        cost_bound=cert.cost_bound,
-        status=status,
-        success=status == _OK,
-        message=message,
-        options=opts,
-    )
-
-
-def _sqrtm_psd(W):
-    lam, V = np.linalg.eigh(W)
-    S = (V * np.sqrt(np.clip(lam, 0.0, None))) @ V.T
-    return 0.5 * (S + S.T)

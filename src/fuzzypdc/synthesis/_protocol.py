@@ -1,0 +1,401 @@
+"""How a verdict is reached: scaling, attempts, certificate, bisection and diagnosis.
+
+The same protocol runs for every front end (`synthesize`, `SynthesisProblem`,
+`synthesize_it2`, `robust_reduced_design`) and either back end:
+
+1. The problem is put in a scaled state ``e = D e~`` (`scaling_vector`): it conditions the
+   solve without changing the feasible set.
+2. The chosen back end solves it at the options' margin.  A returned point (whatever the
+   solver said of its accuracy) is mapped back and certified on the *original* model; if it
+   passes, the design is certified.  A proof of infeasibility from Clarabel ends the protocol
+   with ``"infeasible"``.
+3. A point that failed the certificate is retried once with every tightened block at
+   `RETRY_MARGIN` times the margin (a cost optimum sits on the boundary, only ``margin`` from
+   it).
+4. Then the fallback solver (SCS through cvxpy), whose points are certified the same way and
+   whose infeasibility proves nothing.
+5. Otherwise the verdict is ``"undetermined"``: no gains, and a message with every attempt and
+   what to try.
+
+Every solve is fresh (`fuzzypdc.synthesis._backends`), so the verdict of a problem does not
+depend on what was solved before.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+import scipy.linalg
+
+from fuzzypdc.synthesis._backends import ConicBackend, CvxpyBackend
+from fuzzypdc.synthesis.certificate import at_decay_rate, check
+from fuzzypdc.synthesis.conditions import Conditions
+from fuzzypdc.synthesis.result import Attempt, Design
+from fuzzypdc.synthesis.status import (
+    CERTIFIED,
+    INFEASIBLE,
+    POINT_RETURNED,
+    PROVEN_INFEASIBLE,
+    UNDETERMINED,
+)
+
+__all__ = ["Solver", "RETRY_MARGIN", "BALANCE_SPREAD", "scaling_vector"]
+
+#: A point that fails the certificate is solved again with the margin this much larger.
+RETRY_MARGIN = 100.0
+#: ``scaling="auto"`` without a region box balances the model only when the balancing factors
+#: span more than this ratio (a badly scaled model); a well-scaled one is left as it is.
+BALANCE_SPREAD = 64.0
+_MAX_BISECTIONS = 60
+
+
+def scaling_vector(options, A: np.ndarray, B: np.ndarray) -> np.ndarray | None:
+    """The diagonal ``D`` of the scaled state ``e = D e~`` (None: no scaling).
+
+    ``"auto"``: the region box when one is given (0.2 m beside pi/2 rad leaves ``X_kk`` of very
+    different sizes otherwise), else the balancing of ``sum_i |A_i| + |B_i| |B_i|'`` by powers
+    of 2 (`scipy.linalg.matrix_balance`) when its factors span more than `BALANCE_SPREAD`.
+    """
+    s = options.scaling
+    if s is None:
+        return None
+    if isinstance(s, str):
+        if options.region_box is not None:
+            D = np.asarray(options.region_box, dtype=float)
+        else:
+            S = np.abs(A).sum(axis=0) + np.abs(B).sum(axis=0) @ np.abs(B).sum(axis=0).T
+            if not np.any(S):
+                return None
+            _, (D, _) = scipy.linalg.matrix_balance(S, permute=False, separate=True)
+            if D.max() / D.min() <= BALANCE_SPREAD:
+                return None
+    else:
+        D = np.asarray(s, dtype=float)
+    return None if np.allclose(D, 1.0) else D.copy()
+
+
+class Solver:
+    """Runs the protocol for one `Conditions`, keeping a back end per scaling.
+
+    Parameters
+    ----------
+    conditions : Conditions
+    """
+
+    def __init__(self, conditions: Conditions) -> None:
+        self.conditions = conditions
+        self._backends: dict = {}
+        self.build_time = 0.0
+
+    # -- back ends ---------------------------------------------------------------------------
+
+    def _backend(self, kind: str, scaled: Conditions, key):
+        if (kind, key) not in self._backends:
+            t0 = time.perf_counter()
+            cls = ConicBackend if kind == "conic" else CvxpyBackend
+            self._backends[kind, key] = cls(scaled)
+            self.build_time += time.perf_counter() - t0
+        return self._backends[kind, key]
+
+    # -- one decay rate ---------------------------------------------------------------------
+
+    def solve(self, A, B, alpha: float, *, fallback: bool = True, diagnose: bool | None = None):
+        """The verdict at decay rate ``alpha`` for the vertex matrices ``A``, ``B``.
+
+        ``fallback=False`` skips the fallback solver (the bisection does: an undetermined step
+        there only means "too close to the edge").
+        """
+        t0 = time.perf_counter()
+        c = at_decay_rate(self.conditions, float(alpha))
+        o = c.options
+        rate = float(o.decay_rate or 0.0)
+        D = scaling_vector(o, A, B)
+        key = None if D is None else tuple(D.tolist())
+        As, Bs, cs = (A, B, c) if D is None else _scale(c, A, B, D)
+        attempts: list[Attempt] = []
+        self._last_certificate = None
+        spent = [0.0]
+
+        def attempt(kind: str, solver: str, margin: float):
+            ans = self._backend(kind, cs, key).solve(As, Bs, rate, margin, solver)
+            spent[0] += ans.solve_time
+            if ans.outcome in POINT_RETURNED and ans.X is not None:
+                design = self._certify(c, A, B, ans, D, margin)
+                attempts.append(
+                    Attempt(ans.solver, margin, ans.outcome, ans.native, design is not None)
+                )
+                return design, ans
+            attempts.append(Attempt(ans.solver, margin, ans.outcome, ans.native))
+            return None, ans
+
+        # 1. the chosen back end at the options' margin
+        design, ans = attempt(o.backend, o.solver, o.margin)
+        if design is None and ans.outcome == PROVEN_INFEASIBLE:
+            design = self._infeasible(c, attempts)
+            if o.diagnose if diagnose is None else diagnose:
+                design = self._diagnose(design, A, B)
+        # 2. a point that failed the certificate: once more with a larger margin
+        if design is None and ans.X is not None:
+            design, _ = attempt(o.backend, o.solver, o.margin * RETRY_MARGIN)
+        # 3. the fallback solver, through cvxpy
+        if design is None and fallback and o.fallback:
+            design, _ = attempt("cvxpy", o.fallback, o.margin)
+        if design is None:
+            design = self._undetermined(c, attempts, self._last_certificate)
+        return self._done(design, attempts, spent[0], t0, D)
+
+    def _certify(self, c: Conditions, A, B, ans, D, margin) -> Design | None:
+        X, M, Y = ans.X, ans.M, ans.Y
+        if D is not None:
+            X = D[:, None] * X * D[None, :]
+            M = M * D[None, None, :]
+            Y = None if Y is None else D[None, :, None] * Y * D[None, None, :]
+        try:
+            P = np.linalg.inv(X)
+        except np.linalg.LinAlgError:
+            self._last_certificate = None
+            return None
+        P = 0.5 * (P + P.T)
+        if not np.all(np.isfinite(P)):
+            self._last_certificate = None
+            return None
+        F = M @ P
+        cert = check(c, A, B, F, P, Y=Y)
+        self._last_certificate = cert
+        if not cert.passed:
+            return None
+        o = c.options
+        how = f"{ans.solver}" + ("" if margin == o.margin else f" at margin {margin:g}")
+        note = (
+            ""
+            if ans.outcome == "solved"
+            else f" (the solver said {ans.native}; the certificate decides)"
+        )
+        return Design(
+            success=True,
+            status=CERTIFIED,
+            message=f"certified by {how}{note}: {cert.message}",
+            conditions=c.name(),
+            options=o,
+            F=F,
+            P=P,
+            X=0.5 * (X + X.T),
+            Y=Y,
+            certificate=cert,
+            decay_rate=float(o.decay_rate or 0.0),
+            cost_bound=cert.cost_bound,
+            solver=ans.solver,
+            problem=c,
+        )
+
+    def _infeasible(self, c: Conditions, attempts) -> Design:
+        o = c.options
+        alpha = float(o.decay_rate or 0.0)
+        tries = []
+        if alpha:
+            tries.append(f"a smaller decay rate than {alpha:g}")
+        if o.input_bound is not None:
+            tries.append(f"a wider input bound than {o.input_bound:g} or a smaller e0")
+        if o.region_box is not None:
+            tries.append("a larger region box or a smaller e0")
+        if o.pole_region:
+            tries.append("a larger pole region")
+        if o.conditions == "tanaka-wang":
+            tries.append("conditions='tuan'")
+        tries.append("narrower premise ranges")
+        msg = (
+            f"the {c.name()} LMI conditions"
+            + (f" with decay rate {alpha:g}" if alpha else "")
+            + f" are infeasible with margin {o.margin:g} (proven by {attempts[-1].solver}: "
+            + f"{attempts[-1].native}); try "
+            + ", ".join(tries)
+        )
+        return Design(
+            success=False,
+            status=INFEASIBLE,
+            message=msg,
+            conditions=c.name(),
+            options=o,
+            decay_rate=alpha,
+            solver=attempts[-1].solver,
+            problem=c,
+        )
+
+    def _undetermined(self, c: Conditions, attempts, cert) -> Design:
+        o = c.options
+        tried = "; ".join(str(a) for a in attempts)
+        tail = "" if cert is None else f"; the last point failed the certificate: {cert.message}"
+        msg = (
+            f"undetermined: no certified point and no proof of infeasibility for the {c.name()} "
+            f"conditions (tried {tried}){tail}; try a larger margin (now {o.margin:g}), "
+            "an explicit scaling of the state, the other back end, or a smaller decay rate"
+        )
+        return Design(
+            success=False,
+            status=UNDETERMINED,
+            message=msg,
+            conditions=c.name(),
+            options=o,
+            certificate=cert,
+            decay_rate=float(o.decay_rate or 0.0),
+            solver=attempts[-1].solver if attempts else None,
+            problem=c,
+        )
+
+    def _done(self, design: Design, attempts, solve_time, t0, D) -> Design:
+        details = dict(design.details)
+        if D is not None:
+            details["scaling"] = D.tolist()
+        return replace(
+            design,
+            attempts=tuple(attempts),
+            solve_time=solve_time,
+            build_time=self.build_time,
+            total_time=time.perf_counter() - t0,
+            details=details,
+        )
+
+    # -- diagnosis -------------------------------------------------------------------------
+
+    def _diagnose(self, design: Design, A, B) -> Design:
+        """Re-solve without each optional family to find the binding one(s)."""
+        o = design.problem.options
+        optional = o.optional_families()
+        if not optional:
+            return replace(design, binding=("stability",))
+        base = o
+        for name in optional:
+            base = base.without(name)
+
+        def verdict(opts) -> str:
+            alpha = float(opts.decay_rate or 0.0)
+            if _same_structure(opts, o):  # only the decay rate differs: a parameter
+                return self.solve(A, B, alpha, fallback=False, diagnose=False).status
+            sub = Solver(self.conditions.with_options(replace(opts, diagnose=False)))
+            return sub.solve(A, B, alpha, fallback=False).status
+
+        base_verdict = verdict(base)
+        if base_verdict == INFEASIBLE:
+            binding: tuple[str, ...] = ("stability",)
+            note = (
+                f"the {design.conditions} conditions are infeasible even without the optional "
+                "constraints; try conditions='tuan' or narrower premise ranges"
+            )
+        elif base_verdict == UNDETERMINED:
+            binding = ()
+            note = "undetermined even without the optional constraints"
+        else:
+            binding = tuple(name for name in optional if verdict(o.without(name)) == CERTIFIED)
+            note = (
+                f"dropping {' or '.join(binding)} gives a certified design"
+                if binding
+                else "no single optional constraint is binding; together they are infeasible"
+            )
+        return replace(design, binding=binding, message=f"{design.message}. Diagnosis: {note}")
+
+    # -- largest decay rate -----------------------------------------------------------------
+
+    def max_decay(self, A, B) -> Design:
+        """Largest certified decay rate by bisection (the GEVP of SPEC section 6).
+
+        The returned design is certified at ``decay_rate`` and ``decay_rate + tol`` was not
+        certified (``details["bracket"]``), unless the upper bound itself is certified
+        (``details["at_upper_bound"]``).  Undetermined steps count as not certified.
+        """
+        t0 = time.perf_counter()
+        o = self.conditions.options
+        lo, hi = o.max_decay_bounds
+        tol = o.tol
+        attempts: list = []
+        solve_time = 0.0
+        n_solves = 0
+
+        def run(alpha: float) -> Design:
+            nonlocal solve_time, n_solves
+            d = self.solve(A, B, alpha, fallback=False, diagnose=False)
+            attempts.extend(d.attempts)
+            solve_time += d.solve_time
+            n_solves += 1
+            return d
+
+        best = run(lo) if lo > 0 else self.solve(A, B, 0.0, diagnose=False)
+        if lo == 0:
+            attempts.extend(best.attempts)
+            solve_time += best.solve_time
+            n_solves += 1
+        if not best.certified:
+            return replace(
+                best,
+                message=(
+                    "max-decay: the conditions are not certified even at the lower bound "
+                    f"alpha = {lo:g}: {best.message}"
+                ),
+                attempts=tuple(attempts),
+                solve_time=solve_time,
+                total_time=time.perf_counter() - t0,
+            )
+        top = run(hi)
+        at_upper = top.certified
+        if at_upper:
+            best, lo = top, hi
+        else:
+            for _ in range(_MAX_BISECTIONS):
+                if hi - lo <= tol:
+                    break
+                mid = 0.5 * (lo + hi)
+                d = run(mid)
+                if d.certified:
+                    best, lo = d, mid
+                else:
+                    hi = mid
+        msg = f"largest certified decay rate alpha = {lo:.6g} 1/s ({best.conditions}); " + (
+            f"the upper bound {hi:g} is certified, widen max_decay_bounds"
+            if at_upper
+            else f"alpha = {hi:.6g} is not certified (tolerance {tol:g})"
+        )
+        details = {
+            **best.details,
+            "bracket": [lo, hi],
+            "tol": tol,
+            "n_solves": n_solves,
+            "at_upper_bound": at_upper,
+        }
+        return replace(
+            best,
+            message=msg,
+            decay_rate=lo,
+            attempts=tuple(attempts),
+            solve_time=solve_time,
+            build_time=self.build_time,
+            total_time=time.perf_counter() - t0,
+            details=details,
+        )
+
+
+def _same_structure(a, b) -> bool:
+    """Options that differ at most in the decay rate (the back ends take it as a parameter)."""
+    return (
+        a.input_bound == b.input_bound
+        and (a.region_box is None) == (b.region_box is None)
+        and a.pole_region == b.pole_region
+        and (a.e0 is None) == (b.e0 is None)
+        and a.objective == b.objective
+    )
+
+
+def _scale(c: Conditions, A, B, D):
+    """Model and conditions in ``e = D e~``: ``A~ = D^-1 A D``, ``B~ = D^-1 B``, ``Q~ = D Q D``."""
+    Di = 1.0 / D
+    As = Di[None, :, None] * A * D[None, None, :]
+    Bs = Di[None, :, None] * B
+    o = c.options
+    changes = {}
+    if o.e0 is not None:
+        changes["e0"] = o.e0 * Di
+    if o.region_box is not None:
+        changes["region_box"] = o.region_box * Di
+    if o.Q is not None:
+        changes["Q"] = D[:, None] * o.Q * D[None, :]
+    return As, Bs, c.with_options(replace(o, **changes))

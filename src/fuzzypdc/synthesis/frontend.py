@@ -1,0 +1,366 @@
+"""The synthesis front end: `synthesize`, the reusable `SynthesisProblem`, and `certify`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from fuzzypdc._validation import as_array, check_finite, check_positive, check_shape
+from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.synthesis._protocol import Solver
+from fuzzypdc.synthesis.certificate import CHECK_REL_TOL, Certificate, at_decay_rate, check
+from fuzzypdc.synthesis.conditions import Conditions
+from fuzzypdc.synthesis.options import (
+    CONDITION_NAMES,
+    OPTION_NAMES,
+    SynthesisOptions,
+)
+from fuzzypdc.synthesis.result import Design
+
+__all__ = ["synthesize", "SynthesisProblem", "FastSynthesis", "certify", "model_arrays"]
+
+_DEFAULTS = {name: getattr(SynthesisOptions(1, 1, 1), name) for name in OPTION_NAMES}
+_DEFAULTS["pole_region"] = None
+
+
+def synthesize(
+    model,
+    *,
+    conditions: str = "tanaka-wang",
+    objective: str = "feasibility",
+    decay_rate: float | None = None,
+    Q=None,
+    R=None,
+    e0=None,
+    input_bound: float | None = None,
+    pole_region=None,
+    region_box=None,
+    margin: float = 1e-6,
+    backend: str = "conic",
+    solver: str = "CLARABEL",
+    fallback: str | None = "SCS",
+    scaling="auto",
+    max_decay_bounds: tuple[float, float] = (0.0, 100.0),
+    tol: float = 1e-3,
+    diagnose: bool = True,
+    options: SynthesisOptions | None = None,
+) -> Design:
+    """Design PDC gains by LMIs (SPEC section 6), certified independently.
+
+    Parameters
+    ----------
+    model : object
+        Anything with ``A`` of shape ``(r, n, n)`` and ``B`` of shape ``(r, n, m)`` (a
+        `fuzzypdc.ts.model.TSModel`).
+    conditions : {"tanaka-wang", "tuan", "all-pairs"}, keyword-only
+        Condition family (`fuzzypdc.synthesis.conditions`); ``"all-pairs"`` is the one for
+        controller grades that differ from the plant's (SPEC section 7).
+    objective : {"feasibility", "max-decay", "guaranteed-cost"}, keyword-only
+        ``"max-decay"`` bisects on ``alpha`` in ``max_decay_bounds``; ``"guaranteed-cost"``
+        minimises ``gamma >= e0' P e0 >= J``.
+    decay_rate : float, optional, keyword-only  [1/s]
+        Imposed decay rate ``alpha`` (``V' <= -2 alpha V``).
+    Q : array_like, shape (n, n), optional, keyword-only
+        State weight of the cost (default identity), positive semidefinite.
+    R : array_like, shape (m, m), optional, keyword-only
+        Input weight of the cost (default identity), positive semidefinite.
+    e0 : array_like, shape (n,), optional, keyword-only
+        Initial state; needed by the cost, the input bound and the region box.
+    input_bound : float, optional, keyword-only
+        ``mu``: ``||u|| <= mu`` on the ellipsoid ``{e' P e <= 1}``, which contains ``e0``.
+    pole_region : Strip, Disc, Cone or sequence of them, optional, keyword-only
+        Region of the local poles ``eig(A_i - B_i F_i)``.
+    region_box : array_like, shape (n,), optional, keyword-only
+        Half-widths ``b``: ``X_kk <= b_k^2`` keeps ``{e' P e <= 1}`` (which contains ``e0``)
+        inside ``|e_k| <= b_k``.
+    margin : float, keyword-only
+        Strictness: ``< 0`` is imposed as ``<= -margin I`` (default 1e-6).
+    backend : {"conic", "cvxpy"}, keyword-only
+        Who solves the statement: Clarabel on the conic data directly (default, fast) or
+        through cvxpy.  Both solve the same statement with the same settings and fresh solver
+        state; the certificate decides either way.
+    solver : str, keyword-only
+        Solver of the cvxpy back end (default ``"CLARABEL"``).
+    fallback : str or None, keyword-only
+        Solver tried through cvxpy when the first attempts end undetermined (default
+        ``"SCS"``); its answer must pass the same certificate.
+    scaling : "auto", array_like of shape (n,) or None, keyword-only
+        Solve in the scaled state ``e = D e~``, ``D = diag(scaling)``.  ``"auto"``: the region
+        box when given, else a balancing of a badly scaled model (see
+        `fuzzypdc.synthesis._protocol.scaling_vector`).  Scaling changes neither the feasible
+        set nor the poles; the answer is mapped back (``F = F~ D^-1``, ``P = D^-1 P~ D^-1``)
+        and certified on the original model.
+    max_decay_bounds : (float, float), keyword-only  [1/s]
+        Bisection interval for ``"max-decay"`` (default ``(0, 100)``).
+    tol : float, keyword-only  [1/s]
+        Bisection tolerance (default 1e-3).
+    diagnose : bool, keyword-only
+        On a proven infeasibility, re-solve without each optional family to report which
+        one is binding (default True).
+    options : SynthesisOptions, optional, keyword-only
+        All of the above at once (then give no other option).
+
+    Returns
+    -------
+    Design
+        ``design.status`` is ``"certified"`` (``F`` and ``P`` passed the numpy certificate),
+        ``"infeasible"`` (Clarabel proved it) or ``"undetermined"`` (neither; no gains, and
+        the message says what was tried and what to try); ``design.require()`` raises unless
+        certified.
+
+    Raises
+    ------
+    InvalidInputError
+        Unknown option, wrong shapes or values.
+
+    Examples
+    --------
+    >>> design = synthesize(model, decay_rate=0.5)             # doctest: +SKIP
+    >>> design.certified, design.certificate.relative_margin   # doctest: +SKIP
+    """
+    given = dict(
+        conditions=conditions, objective=objective, decay_rate=decay_rate, Q=Q, R=R, e0=e0,
+        input_bound=input_bound, pole_region=pole_region, region_box=region_box, margin=margin,
+        backend=backend, solver=solver, fallback=fallback, scaling=scaling,
+        max_decay_bounds=max_decay_bounds, tol=tol, diagnose=diagnose,
+    )  # fmt: skip
+    t0 = time.perf_counter()
+    A, B = model_arrays(model)
+    r, n, m = B.shape
+    opts = _resolve_options(options, given, r, n, m)
+    solver_ = Solver(Conditions(opts))
+    if opts.objective == "max-decay":
+        design = solver_.max_decay(A, B)
+    else:
+        design = solver_.solve(A, B, opts.decay_rate or 0.0)
+    return replace(design, total_time=time.perf_counter() - t0)
+
+
+class SynthesisProblem:
+    """A synthesis problem for ``(r, n, m, options)``, solved for many models and decay rates.
+
+    The back end is built once (for cvxpy: a parameterised problem, compiled once); every
+    solve is fresh, so the verdict for a model does not depend on what was solved before.
+
+    Parameters
+    ----------
+    n_rules, n_states, n_inputs : int
+        ``r``, ``n``, ``m``.
+    options : SynthesisOptions, optional, keyword-only
+    **kwargs
+        Or the options as keywords (`OPTION_NAMES`); unknown ones are refused.
+
+    Examples
+    --------
+    >>> prob = SynthesisProblem(16, 3, 2, conditions="tuan")   # doctest: +SKIP
+    >>> design = prob.solve(model.A, model.B, decay_rate=0.3)  # doctest: +SKIP
+    """
+
+    _default_backend = None
+
+    def __init__(
+        self,
+        n_rules: int,
+        n_states: int,
+        n_inputs: int,
+        *,
+        options: SynthesisOptions | None = None,
+        **kwargs,
+    ) -> None:
+        t0 = time.perf_counter()
+        if options is not None and kwargs:
+            raise InvalidInputError("SynthesisProblem: give either options= or keywords, not both")
+        if options is None:
+            if self._default_backend is not None:
+                kwargs.setdefault("backend", self._default_backend)
+            options = SynthesisOptions.create(n_rules, n_states, n_inputs, **kwargs)
+        self.options = options
+        self._solver = Solver(Conditions(options))
+        self.build_time = time.perf_counter() - t0
+
+    def solve(self, A, B, *, decay_rate: float | None = None) -> Design:
+        """Solve for the vertex matrices ``A (r, n, n)``, ``B (r, n, m)``.
+
+        Parameters
+        ----------
+        A : array_like, shape (r, n, n)
+        B : array_like, shape (r, n, m)
+        decay_rate : float, optional  [1/s]
+            Override of the decay rate; default the option's.
+
+        Returns
+        -------
+        Design
+            For objective ``"max-decay"`` (and no ``decay_rate``) the bisection result.
+        """
+        o = self.options
+        A, B = _check_model(A, B, o.n_rules, o.n_states, o.n_inputs)
+        if o.objective == "max-decay" and decay_rate is None:
+            return self._solver.max_decay(A, B)
+        t0 = time.perf_counter()
+        alpha = o.decay_rate if decay_rate is None else decay_rate
+        alpha = check_positive("decay_rate", alpha or 0.0, allow_zero=True)
+        design = self._solver.solve(A, B, alpha)
+        return replace(design, total_time=time.perf_counter() - t0)
+
+    def solve_model(self, model, *, decay_rate: float | None = None) -> Design:
+        """:meth:`solve` for anything with ``A (r, n, n)`` and ``B (r, n, m)``."""
+        A, B = model_arrays(model)
+        return self.solve(A, B, decay_rate=decay_rate)
+
+    def max_decay(self, A, B, *, bounds=None, tol=None) -> Design:
+        """Largest certified decay rate by bisection (see `synthesize`, ``"max-decay"``)."""
+        o = self.options
+        A, B = _check_model(A, B, o.n_rules, o.n_states, o.n_inputs)
+        changes = {}
+        if bounds is not None:
+            changes["max_decay_bounds"] = bounds
+        if tol is not None:
+            changes["tol"] = tol
+        solver = self._solver
+        if changes:
+            opts = SynthesisOptions.create(
+                o.n_rules, o.n_states, o.n_inputs, **{**_as_keywords(o), **changes}
+            )
+            solver = Solver(Conditions(opts))
+        return solver.max_decay(A, B)
+
+
+class FastSynthesis(SynthesisProblem):
+    """`SynthesisProblem` on the conic back end (the default back end; kept as a name)."""
+
+    _default_backend = "conic"
+
+
+def certify(candidate, model, *, rel_tol: float = CHECK_REL_TOL, **kwargs) -> Certificate:
+    """Check a ``(F, P)`` pair against the LMI conditions with numpy only.
+
+    Nothing from a solver is used: ``X = P^{-1}``, ``M_i = F_i X`` and every block of the
+    chosen condition families are recomputed from ``F`` and ``P`` (SPEC section 6;
+    `fuzzypdc.synthesis.certificate`).
+
+    Parameters
+    ----------
+    candidate : Design or (F, P)
+        A design (its conditions are used, overridden by keywords) or a pair
+        ``F (r, m, n)``, ``P (n, n)``, e.g. printed in a paper.
+    model : object
+        Anything with ``A (r, n, n)`` and ``B (r, n, m)``.
+    rel_tol : float, keyword-only
+        Relative tolerance of the eigenvalue check (default `CHECK_REL_TOL`).
+    **kwargs
+        Condition options as in `synthesize` (``conditions``, ``decay_rate``, ``Q``, ``R``,
+        ``e0``, ``input_bound``, ``pole_region``, ``region_box``); giving ``Q`` or ``R``
+        (or ``objective="guaranteed-cost"``) adds the cost blocks.
+
+    Returns
+    -------
+    Certificate
+    """
+    A, B = model_arrays(model)
+    r, n, m = B.shape
+    unknown = sorted(set(kwargs) - set(CONDITION_NAMES))
+    if unknown:
+        raise InvalidInputError(
+            f"certify: unknown option(s) {', '.join(map(repr, unknown))}; accepted: "
+            f"{', '.join(CONDITION_NAMES)}"
+        )
+    if isinstance(candidate, Design):
+        if candidate.F is None or candidate.P is None:
+            raise InvalidInputError(
+                f"certify: the design has no gains ({candidate.status}: {candidate.message})"
+            )
+        F, P = candidate.F, candidate.P
+        base = candidate.problem
+        merged = {**candidate.options.conditions_dict(), "decay_rate": candidate.decay_rate}
+        merged.update(kwargs)
+        if merged.get("objective") != "guaranteed-cost" and kwargs.get("objective") is None:
+            if "Q" not in kwargs and "R" not in kwargs:
+                merged["Q"] = merged["R"] = None
+    else:
+        try:
+            F, P = candidate
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(
+                f"certify: expected a Design or a pair (F, P) but found {type(candidate).__name__}"
+            ) from exc
+        base = None
+        merged = dict(kwargs)
+        if merged.get("objective") is None and (
+            merged.get("Q") is not None or merged.get("R") is not None
+        ):
+            merged["objective"] = "guaranteed-cost"
+    if merged.get("objective") == "max-decay":
+        merged["objective"] = "feasibility"
+    merged = {k: v for k, v in merged.items() if v is not None}
+    opts = SynthesisOptions.create(r, n, m, **merged)
+    F = check_finite("F", check_shape("F", as_array("F", F), (r, m, n)))
+    P = check_finite("P", check_shape("P", as_array("P", P), (n, n)))
+    cond = Conditions(opts) if base is None else base.with_options(opts)
+    if cond.uses_slack:
+        raise InvalidInputError(
+            "certify: a membership-dependent design needs its slack matrices; use "
+            "fuzzypdc.synthesis.it2.certify_it2"
+        )
+    return check(at_decay_rate(cond, opts.decay_rate), A, B, F, P, rel_tol=rel_tol)
+
+
+def model_arrays(model) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of a model, checked: ``A (r, n, n)``, ``B (r, n, m)``, finite."""
+    try:
+        A, B = model.A, model.B
+    except AttributeError as exc:
+        raise InvalidInputError(
+            f"model: expected an object with attributes A (r, n, n) and B (r, n, m) but found "
+            f"{type(model).__name__}"
+        ) from exc
+    A = as_array("A", A, ndim=3)
+    B = as_array("B", B, ndim=3)
+    r, n = A.shape[0], A.shape[1]
+    check_shape("B", B, (r, n, None))
+    return _check_model(A, B, r, n, B.shape[2])
+
+
+def _check_model(A, B, r: int, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    A = check_finite("A", check_shape("A", as_array("A", A), (r, n, n)))
+    B = check_finite("B", check_shape("B", as_array("B", B), (r, n, m)))
+    return A, B
+
+
+def _as_keywords(o: SynthesisOptions) -> dict:
+    out = {name: getattr(o, name) for name in OPTION_NAMES}
+    if not out["pole_region"]:
+        out["pole_region"] = None
+    if o.objective != "guaranteed-cost":
+        out["Q"] = out["R"] = None
+    return out
+
+
+def _resolve_options(options, given: dict, r: int, n: int, m: int) -> SynthesisOptions:
+    if options is None:
+        return SynthesisOptions.create(r, n, m, **given)
+    if not isinstance(options, SynthesisOptions):
+        raise InvalidInputError(
+            f"options: expected a SynthesisOptions but found {type(options).__name__}"
+        )
+    changed = [k for k, v in given.items() if not _same(v, _DEFAULTS[k])]
+    if changed:
+        raise InvalidInputError(
+            f"options: give either options= or keywords, not both (also given: {changed})"
+        )
+    if (options.n_rules, options.n_states, options.n_inputs) != (r, n, m):
+        raise InvalidInputError(
+            f"options: made for (r, n, m) = {(options.n_rules, options.n_states, options.n_inputs)}"
+            f" but the model has {(r, n, m)}"
+        )
+    return options
+
+
+def _same(a, b) -> bool:
+    if a is None or b is None:
+        return a is b
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return False
+    return a == b

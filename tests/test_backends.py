@@ -1,0 +1,219 @@
+"""Tests of the two back ends and of the one statement they share (`synthesis.conditions`)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_synthesis import random_model, robot_model
+
+from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.synthesis import (
+    CERTIFIED,
+    INFEASIBLE,
+    Cone,
+    Disc,
+    Strip,
+    SynthesisOptions,
+    SynthesisProblem,
+    _affine,
+    certify,
+    synthesize,
+)
+from fuzzypdc.synthesis._backends import ConicBackend
+from fuzzypdc.synthesis.conditions import Conditions, Variables, families
+
+DECAY_TOL = 1e-3  # [1/s] bisection tolerance
+ALGEBRA_TOL = 1e-12  # affine evaluation against numpy, relative to the entries
+E0 = np.array([0.1, -0.1, 0.05])
+
+
+def unstabilisable(r: int = 2) -> SimpleNamespace:
+    """An unstable mode that no input reaches: infeasible for every condition family."""
+    A = np.array([[[1.0, 0.0], [0.0, -1.0]]] * r) + 0.01 * np.arange(r)[:, None, None]
+    B = np.array([[[0.0], [1.0]]] * r)
+    return SimpleNamespace(A=A, B=B)
+
+
+# Every condition family through both back ends, on models where they are certified and
+# where they are proven infeasible.
+MODELS = {
+    "robot": (robot_model, {}),
+    "robot-decay": (robot_model, {"decay_rate": 0.3}),
+    "robot-cost": (
+        robot_model,
+        {"objective": "guaranteed-cost", "Q": np.diag([10.0, 10, 30]), "R": 0.01 * np.eye(2),
+         "e0": E0},
+    ),
+    "robot-bound-box": (
+        robot_model,
+        {"decay_rate": 0.2, "e0": E0, "input_bound": 20.0, "region_box": [0.2, 0.2, 1.5]},
+    ),
+    "robot-regions": (robot_model, {"pole_region": [Strip(0.5), Disc(5.0, 40.0), Cone(1.2)]}),
+    "random-3": (lambda: random_model(r=3, n=3, m=1, seed=0), {}),
+    "random-4-tuan": (lambda: random_model(r=4, n=3, m=2, seed=3), {"conditions": "tuan"}),
+    "random-4-all-pairs": (
+        lambda: random_model(r=4, n=2, m=1, seed=7),
+        {"conditions": "all-pairs", "decay_rate": 0.1},
+    ),
+    "unstabilisable": (unstabilisable, {}),
+    "unstabilisable-tuan": (lambda: unstabilisable(3), {"conditions": "tuan"}),
+    "robot-too-fast": (robot_model, {"decay_rate": 1e3}),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_both_back_ends_reach_the_same_verdict(name):
+    make, opts = MODELS[name]
+    model = make()
+    conic = synthesize(model, backend="conic", diagnose=False, **opts)
+    cvx = synthesize(model, backend="cvxpy", diagnose=False, **opts)
+    assert conic.status == cvx.status
+    expected = INFEASIBLE if "unstabilisable" in name or "too-fast" in name else CERTIFIED
+    assert conic.status == expected, conic.message
+    for d in (conic, cvx):
+        assert d.success == d.certified
+        if d.certified:
+            cert_opts = {k: v for k, v in opts.items()}
+            assert certify((d.F, d.P), model, **cert_opts).passed
+        else:
+            assert d.F is None and d.P is None
+    if "cost" in name:  # the optimum is unique: both back ends find the same cost bound
+        assert conic.cost_bound == pytest.approx(cvx.cost_bound, rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    "opts",
+    [
+        {"conditions": "tanaka-wang", "decay_rate": 0.4},
+        {"conditions": "tuan", "objective": "guaranteed-cost", "e0": E0},
+        {"conditions": "all-pairs", "e0": E0, "input_bound": 3.0, "region_box": [1.0, 2.0, 3.0]},
+        {"pole_region": [Strip(0.3), Disc(2.0, 9.0), Cone(1.0)]},
+    ],
+)
+def test_conic_data_is_the_statement(opts):
+    """``b - A x`` unpacks, block by block, to the statement evaluated with numpy at ``x``."""
+    model = random_model(r=3, n=3, m=2, seed=11)
+    o = SynthesisOptions.create(3, 3, 2, **opts)
+    cond = Conditions(o)
+    backend = ConicBackend(cond)
+    margin = 1e-4
+    alpha = float(o.decay_rate or 0.0)
+    _, _, Acon, b, cones = backend.data(model.A, model.B, alpha, margin)
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=Acon.shape[1])
+    s = b - Acon @ x
+    lay = backend.layout
+    X = lay.value(x, 0)
+    M = [lay.value(x, 1 + j) for j in range(3)]
+    gamma = lay.value(x, len(lay._vars) - 1) if o.objective == "guaranteed-cost" else None
+    fams = families(cond, model.A, model.B, Variables(X, M, None, gamma), alpha, np.block,
+                    imposed=True)  # fmt: skip
+    expected = [
+        ((-margin if fam.tightened else 0.0) * np.eye(blk.shape[0]) - blk)
+        for fam in fams
+        for _, blk in fam.blocks
+    ]
+    assert len(expected) == len(cones)
+    pos = 0
+    for want in expected:
+        k = want.shape[0]
+        nt = k * (k + 1) // 2
+        got = _unsvec(s[pos : pos + nt], k)
+        np.testing.assert_allclose(got, 0.5 * (want + want.T), rtol=1e-12, atol=1e-12)
+        pos += nt
+    assert pos == s.size
+
+
+def _unsvec(v: np.ndarray, n: int) -> np.ndarray:
+    """Inverse of Clarabel's svec (upper triangle by columns, off-diagonals times sqrt 2)."""
+    S = np.zeros((n, n))
+    k = 0
+    for q in range(n):
+        for p in range(q + 1):
+            S[p, q] = S[q, p] = v[k] / (1.0 if p == q else np.sqrt(2.0))
+            k += 1
+    return S
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    n=st.integers(1, 4),
+    m=st.integers(1, 3),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_affine_algebra_evaluates_like_numpy(n, m, seed):
+    """Every operation the statement uses gives, at any point, what numpy gives."""
+    rng = np.random.default_rng(seed)
+    lay = _affine.VariableLayout()
+    X, M = lay.add("X", (n, n), symmetric=True), lay.add("M", (m, n))
+    x = rng.normal(size=lay.size)
+    Xv, Mv = lay.value(x, 0), lay.value(x, 1)
+    assert np.allclose(Xv, Xv.T)
+    C, D = rng.normal(size=(n, n)), rng.normal(size=(n, m))
+    s = rng.normal()
+    exprs = [
+        (C @ X - D @ M, C @ Xv - D @ Mv),
+        ((C @ X).T + s * X - 2.0, (C @ Xv).T + s * Xv - 2.0),
+        (_affine.bmat([[X, M.T], [M, np.eye(m)]]), np.block([[Xv, Mv.T], [Mv, np.eye(m)]])),
+        (-(X @ C) + np.ones((n, n)), -(Xv @ C) + np.ones((n, n))),
+    ]
+    for aff, want in exprs:
+        got = aff.const + sum(
+            np.tensordot(c, x[lay.offset(k) : lay.offset(k) + c.shape[2]], axes=([2], [0]))
+            for k, c in aff.terms.items()
+        )
+        np.testing.assert_allclose(got, want, rtol=ALGEBRA_TOL, atol=ALGEBRA_TOL * 10)
+
+
+def test_a_solve_does_not_depend_on_what_was_solved_before():
+    model_a = robot_model()
+    model_b = random_model(r=16, n=3, m=2, seed=4, spread=0.1)
+    for backend in ("conic", "cvxpy"):
+        fresh = SynthesisProblem(16, 3, 2, backend=backend, decay_rate=0.3)
+        first = fresh.solve(model_a.A, model_a.B)
+        used = SynthesisProblem(16, 3, 2, backend=backend, decay_rate=0.3)
+        used.solve(model_b.A, model_b.B)
+        used.solve(model_a.A, model_a.B, decay_rate=1.2)
+        again = used.solve(model_a.A, model_a.B)
+        assert first.status == again.status == CERTIFIED
+        np.testing.assert_array_equal(first.F, again.F)
+        np.testing.assert_array_equal(first.P, again.P)
+
+
+def test_redesign_certifies_the_new_model_not_the_old():
+    lo = np.array([-12.1, 0.66, -0.2, -0.2])
+    hi = np.array([12.1, 3.0, 0.2, 0.2])
+    old = robot_model()
+    new = SimpleNamespace(A=1.5 * old.A, B=old.B.copy())
+    new.B[:, :, 1] *= 1.5
+    prob = SynthesisProblem(16, 3, 2, decay_rate=0.5)
+    d_old = prob.solve(old.A, old.B).require()
+    d_new = prob.solve(new.A, new.B).require()
+    assert not np.allclose(d_old.F, d_new.F)
+    on_new = certify((d_new.F, d_new.P), new, decay_rate=0.5)
+    assert on_new.passed
+    assert d_new.certificate.worst_lambda_max == pytest.approx(on_new.worst_lambda_max, rel=1e-12)
+    assert lo.size == hi.size == 4
+
+
+def test_max_decay_is_the_same_through_both_back_ends():
+    model = random_model(r=3, n=3, m=1, seed=0)
+    conic = SynthesisProblem(3, 3, 1, objective="max-decay").solve(model.A, model.B)
+    cvx = SynthesisProblem(3, 3, 1, objective="max-decay", backend="cvxpy").solve(model.A, model.B)
+    assert conic.certified and cvx.certified
+    assert abs(conic.decay_rate - cvx.decay_rate) <= 2 * DECAY_TOL
+    assert certify((conic.F, conic.P), model, decay_rate=conic.decay_rate).passed
+
+
+def test_wrong_shapes_and_options_refused():
+    model = robot_model()
+    with pytest.raises(InvalidInputError, match="B: expected shape"):
+        SynthesisProblem(16, 3, 2).solve(model.A, model.B[:, :, :1])
+    with pytest.raises(InvalidInputError, match="backend"):
+        SynthesisProblem(16, 3, 2, backend="mosek")
+    with pytest.raises(InvalidInputError, match="unknown option"):
+        SynthesisProblem(16, 3, 2, colour="red")
