@@ -17,7 +17,7 @@ Kernel kinds
 ``"pdc-t1"``
     SPEC section 6 with the robot's premises ``(omega_R, v_R sinc(e_theta), e_y, e_x)``;
     ``low, high (p,)``, ``bits (r, p)``, ``F (r, 2, 3)``.  Premises outside the bounds are
-    counted per premise (the `~fuzzypdc.robot.controllers.pdc.RegionCounter` semantics).
+    counted per premise (the `fuzzypdc.pdc.RegionMonitor` semantics).
 
 A controller outside this module can use the fused loop by defining ``kernel_spec()`` returning
 a `KernelSpec` of one of these kinds (a new kind needs its law in loop B of `_block` below).
@@ -75,7 +75,7 @@ class KernelSpec:
     F : numpy.ndarray, shape (r, 2, 3)
         Rule gains, ``u_B = -sum_i h_i F_i e``.
     counter : object, optional
-        A `~fuzzypdc.robot.controllers.pdc.RegionCounter` updated with the premise excursions.
+        A `fuzzypdc.pdc.RegionMonitor` updated with the premise excursions.
     """
 
     kind: str
@@ -90,40 +90,24 @@ class KernelSpec:
 def kernel_spec_of(controller, robot, plant) -> KernelSpec | None:
     """The `KernelSpec` of ``controller``, or None when the numpy path must run it.
 
-    Exact types only: a subclass of `ClassicalController` or `PDCController` may change the
-    law, so it takes the numpy path unless it defines ``kernel_spec()`` itself.
+    A controller describes itself with ``kernel_spec()`` (the type-1
+    `~fuzzypdc.robot.controllers.pdc.PDCController` does, for its exact type and the robot's
+    premises); the classical controller is recognised here by its exact type.  A subclass of
+    either may change the law, so it takes the numpy path unless it defines ``kernel_spec()``
+    itself.  This module imports no PDC controller: the controllers import it.
     """
     if not AVAILABLE or not _plain_drive(robot) or not _plain_drive(plant):
         return None
     if getattr(controller, "n_states", 0) != 0 or getattr(controller, "sample_time", None):
         return None
-    from fuzzypdc.robot.controllers.classical import ClassicalController
-    from fuzzypdc.robot.controllers.pdc import PDCController
-    from fuzzypdc.robot.tracking import premises as robot_premises
-
     hook = getattr(type(controller), "kernel_spec", None)
     if hook is not None:
         spec = controller.kernel_spec()
         return spec if spec is not None and spec.kind in _KINDS else None
+    from fuzzypdc.robot.controllers.classical import ClassicalController
+
     if type(controller) is ClassicalController:
         return KernelSpec("classical", params=np.array([controller.zeta, controller.g], float))
-    if type(controller) is PDCController:
-        model = controller.model
-        if (
-            controller.premises is not robot_premises
-            or model.n_premises != 4
-            or model.n_states != 3
-            or model.n_inputs != 2
-        ):
-            return None
-        return KernelSpec(
-            "pdc-t1",
-            low=np.ascontiguousarray(model.low, dtype=float),
-            high=np.ascontiguousarray(model.high, dtype=float),
-            bits=np.ascontiguousarray(model.bits, dtype=float),
-            F=np.ascontiguousarray(controller.F, dtype=float),
-            counter=controller.region_counter if controller.monitor else None,
-        )
     return None
 
 

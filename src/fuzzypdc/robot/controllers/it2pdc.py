@@ -9,7 +9,8 @@ average is ``m = 1/2``),
     ``u_F = (v_R cos e_theta, omega_R)``,
 
 that is ``u_B = -K(z) e`` with the blended gain ``K(z) = sum_j k_j(z) F_j``,
-``k_j = (1 - m) h_j^lower + m h_j^upper``.  The batch of ``N`` errors costs two matrix products
+``k_j = (1 - m) h_j^lower + m h_j^upper``: the generic `fuzzypdc.pdc.IT2PDCLaw` with the
+robot's premises ``z = premises(e, ref)``.  The batch of ``N`` errors costs two matrix products
 (``k @ F`` then the gain times ``e``), never a Python loop over rules or robots.  When every
 footprint has zero width, ``h^lower = h^upper`` equal the type-1 firing strengths and the
 controller is the type-1 `fuzzypdc.robot.controllers.pdc.PDCController`.
@@ -26,11 +27,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fuzzypdc._validation import as_array, check_finite, check_shape
-from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.pdc.law import IT2PDCLaw
 from fuzzypdc.robot import _kernels
-from fuzzypdc.robot.controllers.pdc import BlendedGainController, RegionCounter, _rows
-from fuzzypdc.robot.tracking import premises as robot_premises
+from fuzzypdc.robot.controllers.pdc import (
+    BlendedGainController,
+    RegionCounter,
+    _resolve_premises,
+    _rows,
+)
 from fuzzypdc.ts.it2 import IT2TSModel
 
 __all__ = ["IT2PDCController"]
@@ -49,12 +53,17 @@ class IT2PDCController(BlendedGainController):
     weight_m : float, keyword-only
         Weight of the upper firing strengths, in ``[0, 1]`` (default 1/2, the paper's).
     premises : callable, keyword-only
-        ``premises(e, ref) -> z`` of shape ``(N, p)``; default the robot's
-        `fuzzypdc.robot.tracking.premises`.
+        ``premises(e, ref) -> z`` of shape ``(N, p)``; None (the default) stands for the robot's
+        `fuzzypdc.robot.tracking.premises`, which ``premises`` then holds.
     name : str, keyword-only
     monitor : bool, keyword-only
         Count evaluations whose premises leave the outer bounds (``region_counter``), where
         the model is not exact and no certificate applies.
+
+    Attributes
+    ----------
+    law : fuzzypdc.pdc.IT2PDCLaw
+        The feedback law ``u_B = -sum_j k_j(z) F_j e``, counting into ``region_counter``.
 
     Notes
     -----
@@ -64,7 +73,7 @@ class IT2PDCController(BlendedGainController):
     model: IT2TSModel
     F: np.ndarray
     weight_m: float = field(default=0.5, kw_only=True)
-    premises: Callable = field(default=robot_premises, kw_only=True)
+    premises: Callable | None = field(default=None, kw_only=True)
     name: str = field(default="pdc-it2", kw_only=True)
     monitor: bool = field(default=True, kw_only=True)
     region_counter: RegionCounter = field(
@@ -72,30 +81,18 @@ class IT2PDCController(BlendedGainController):
     )
 
     def __post_init__(self):
-        if not isinstance(self.model, IT2TSModel):
-            raise InvalidInputError(
-                f"model: expected an IT2TSModel but found {type(self.model).__name__}"
-            )
+        robot_premises = _resolve_premises(self)
+        law = IT2PDCLaw(
+            self.model,
+            self.F,
+            self.premises,
+            weight_m=self.weight_m,
+            monitor=self.monitor,
+            region_monitor=self.region_counter,
+        )
+        self._setup_law(law)
+        object.__setattr__(self, "weight_m", law.weight_m)
         r, n, m = self.model.n_rules, self.model.n_states, self.model.n_inputs
-        F = check_finite("F", check_shape("F", as_array("F", self.F), (r, m, n))).copy()
-        F.setflags(write=False)
-        object.__setattr__(self, "F", F)
-        try:
-            w = float(self.weight_m)
-        except (TypeError, ValueError):
-            w = float("nan")
-        if not 0.0 <= w <= 1.0:
-            raise InvalidInputError(
-                f"weight_m: expected a number in [0, 1] (the paper: 0.5) but found "
-                f"{self.weight_m!r}"
-            )
-        object.__setattr__(self, "weight_m", w)
-        if not callable(self.premises):
-            raise InvalidInputError(
-                f"premises: expected a callable premises(e, ref) -> z but found "
-                f"{type(self.premises).__name__}"
-            )
-        object.__setattr__(self, "_F_flat", F.reshape(r, m * n))
         # Inputs of the compiled kernel, prepared once (the kernel knows the robot's premises).
         fast = self.premises is robot_premises and (self.model.n_premises, n, m, r) == (4, 3, 2, 16)
         kernel_args = None
@@ -104,12 +101,8 @@ class IT2PDCController(BlendedGainController):
                 [getattr(p, key) for p in self.model.premises]
                 for key in ("a_min", "a_max", "b_min", "b_max")
             ]
-            kernel_args = (_kernels.it2_params(bounds), np.ascontiguousarray(F.reshape(r, 6)))
+            kernel_args = (_kernels.it2_params(bounds), np.ascontiguousarray(self._F_flat))
         object.__setattr__(self, "_kernel_args", kernel_args)
-
-    def weights(self, z) -> np.ndarray:
-        """Rule weights ``k_j = (1 - m) h_j^lower + m h_j^upper``, shape (r,) or (N, r)."""
-        return self.model.firing_strengths(z).blend(self.weight_m)
 
     def _feedback_kernel(self, e, ref):
         """The compiled kernel for ``e`` of shape (3,) or (N, 3); None to use the numpy path.
@@ -132,7 +125,7 @@ class IT2PDCController(BlendedGainController):
                 return None
             if self.monitor:
                 per = np.array([(flags >> j) & 1 for j in range(4)])
-                self._add_counts(1, int(flags != 0), per)
+                self.region_counter.add(1, int(flags != 0), per)
             return np.array((u0, u1))
         if e.ndim != 2:
             return None
@@ -146,7 +139,7 @@ class IT2PDCController(BlendedGainController):
         if counts[5]:
             return None
         if self.monitor:
-            self._add_counts(n_rows, int(counts[4]), counts[:4].copy())
+            self.region_counter.add(n_rows, int(counts[4]), counts[:4].copy())
         return out
 
     def params(self) -> dict:
@@ -157,17 +150,3 @@ class IT2PDCController(BlendedGainController):
             "footprint": self.model.footprint(),
             "F": self.F.tolist(),
         }
-
-    def _count(self, z) -> None:
-        z = np.asarray(z, dtype=float).reshape(-1, self.model.n_premises)
-        pvs = self.model.outer.premises
-        out = np.stack([~pv.contains(z[:, j]) for j, pv in enumerate(pvs)], axis=1)
-        self._add_counts(z.shape[0], int(out.any(axis=1).sum()), out.sum(axis=0))
-
-    def _add_counts(self, n_evaluations, n_outside, per) -> None:
-        c = self.region_counter
-        c.n_evaluations += n_evaluations
-        c.n_outside += n_outside
-        c.n_outside_per_premise = (
-            per if c.n_outside_per_premise is None else (c.n_outside_per_premise + per)
-        )

@@ -1,16 +1,18 @@
-"""Type-1 Parallel Distributed Compensation controller (SPEC sections 3 and 6).
+"""Type-1 Parallel Distributed Compensation tracking controller (SPEC sections 3 and 6).
 
 Rule ``i``: IF ``z`` is rule ``i`` THEN ``u_B = -F_i e``; overall
 
     ``u = u_F + u_B``,  ``u_F = (v_R cos e_theta, omega_R)``,  ``u_B = -sum_i h_i(z) F_i e``,
 
 with the firing strengths ``h_i`` of the T-S model (`fuzzypdc.ts.model.TSModel.firing_strengths`).
-The batch of ``N`` errors is evaluated with two matrix products (``h @ F`` then the gain times
-``e``), never a Python loop over rules or states.  With numba installed and the robot's default
-premises, `PDCController.feedback` hands the evaluation to the compiled kernel
-`fuzzypdc.robot._kernels.pdc_feedback`
-(same grades, same product order; equal to rounding, checked in
-``tests/test_pdc.py``), which also removes the per-call overhead of the single-state path.
+The feedback ``u_B`` is the generic `fuzzypdc.pdc.PDCLaw` with the robot's premise function
+``z = premises(e, ref)`` (`fuzzypdc.robot.tracking.premises` by default); this module adds the
+feedforward, the `Controller` protocol and the hand-off to compiled code.  With numba installed
+and the robot's default premises, `PDCController.feedback` hands the evaluation to the compiled
+kernels of `fuzzypdc.robot._kernels` (same grades, same product order; equal to rounding, checked
+in ``tests/test_pdc.py`` and ``tests/test_kernels.py``), which also removes the per-call overhead
+of the single-state path, and `PDCController.kernel_spec` lets the simulator run the whole closed
+loop compiled.
 """
 
 from __future__ import annotations
@@ -20,78 +22,62 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fuzzypdc._validation import as_array, check_finite, check_shape
 from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.pdc.law import PDCLaw, RegionMonitor
 from fuzzypdc.robot import _kernels
 from fuzzypdc.robot.controllers.base import FeedbackController
-from fuzzypdc.robot.tracking import premises as robot_premises
 from fuzzypdc.ts.model import BOUND_RTOL, TSModel
 
 __all__ = ["PDCController", "BlendedGainController", "RegionCounter"]
 
-
-@dataclass
-class RegionCounter:
-    """Running count of controller evaluations whose premises left the model's bounds.
-
-    Attributes
-    ----------
-    n_evaluations : int
-        Errors evaluated (one per robot per call).
-    n_outside : int
-        Of those, how many had at least one premise out of bounds.
-    n_outside_per_premise : numpy.ndarray of int, shape (p,)
-    """
-
-    n_evaluations: int = 0
-    n_outside: int = 0
-    n_outside_per_premise: np.ndarray | None = None
-
-    @property
-    def fraction_outside(self) -> float:
-        """``n_outside / n_evaluations`` (0 before any evaluation)."""
-        return self.n_outside / self.n_evaluations if self.n_evaluations else 0.0
-
-    def clear(self) -> None:
-        """Reset the counts."""
-        self.n_evaluations = 0
-        self.n_outside = 0
-        self.n_outside_per_premise = None
+#: The running count of evaluations outside the model's bounds: `fuzzypdc.pdc.RegionMonitor`.
+RegionCounter = RegionMonitor
 
 
 class BlendedGainController(FeedbackController):
     """What every PDC controller shares: ``u_B = -sum_i k_i(z) F_i e`` for rule weights ``k``.
 
-    Subclasses provide ``model``, ``premises``, ``monitor``, ``region_counter``, ``_F_flat``
-    (``F`` as ``(r, m * n)``) and ``_kernel_args`` (None without a compiled path), and implement
-    ``weights(z)``, ``_feedback_kernel(e, ref)`` (None to fall back to numpy) and ``_count(z)``.
+    Subclasses set ``law`` (a `fuzzypdc.pdc.PDCLaw` or `fuzzypdc.pdc.IT2PDCLaw` sharing
+    ``region_counter``), ``premises``, ``monitor`` and ``_kernel_args`` (None without a
+    compiled path), and implement ``_feedback_kernel(e, ref)`` (None to fall back to numpy).
     """
 
     def reset(self, reference, n_robots: int) -> np.ndarray:
         self.region_counter.clear()
         return super().reset(reference, n_robots)
 
+    def weights(self, z) -> np.ndarray:
+        """Rule weights ``k_i(z)``, shape (r,) or (N, r)."""
+        return self.law.weights(z)
+
     def gains(self, z) -> np.ndarray:
         """Blended gain ``K(z) = sum_i k_i(z) F_i``, shape (m, n) or (N, m, n)."""
-        k = self.weights(z)
-        m, n = self.model.n_inputs, self.model.n_states
-        return (k @ self._F_flat).reshape(k.shape[:-1] + (m, n))
+        return self.law.gains(z)
 
     def feedback_from_premises(self, z, e) -> np.ndarray:
         """``u_B = -K(z) e`` for premises ``z (N, p)`` and errors ``e (N, n)``, shape (N, m)."""
-        K = self.gains(z)
-        e = np.asarray(e, dtype=float)
-        return -np.matmul(K, e[..., None])[..., 0]
+        return self.law.feedback_from_premises(z, e)
 
     def feedback(self, t, e, ref, xc) -> np.ndarray:
         if self._kernel_args is not None and _kernels.AVAILABLE:
             u = self._feedback_kernel(e, ref)
             if u is not None:
                 return u
+        # premises(e, ref) broadcasts a shared reference against a batch of errors, which the
+        # law's own __call__ (one premise row per state) would refuse
         z = self.premises(e, ref)
         if self.monitor:
-            self._count(z)
-        return self.feedback_from_premises(z, e)
+            self.law.record(z)
+        return self.law.feedback_from_premises(z, e)
+
+    def _count(self, z) -> None:
+        self.law.record(z)
+
+    def _setup_law(self, law) -> None:
+        """Share the law's checked arrays and premises with the controller."""
+        object.__setattr__(self, "law", law)
+        object.__setattr__(self, "F", law.F)
+        object.__setattr__(self, "_F_flat", law._F_flat)
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,12 +92,18 @@ class PDCController(BlendedGainController):
     F : array_like, shape (r, m, n)
         Rule gains, for example ``synthesize(model).F``.
     premises : callable, keyword-only
-        ``premises(e, ref) -> z`` of shape ``(N, p)``; the default is the robot's
-        `fuzzypdc.robot.tracking.premises` ``(omega_R, v_R sinc(e_theta), e_y, e_x)``.
+        ``premises(e, ref) -> z`` of shape ``(N, p)``; None (the default) stands for the robot's
+        `fuzzypdc.robot.tracking.premises` ``(omega_R, v_R sinc(e_theta), e_y, e_x)``, which
+        ``premises`` then holds.
     name : str, keyword-only
     monitor : bool, keyword-only
         Count evaluations whose premises leave the model's bounds (in ``region_counter``;
         outside them the certificate of the design does not apply).
+
+    Attributes
+    ----------
+    law : fuzzypdc.pdc.PDCLaw
+        The feedback law ``u_B = -sum_i h_i(z) F_i e``, counting into ``region_counter``.
 
     Notes
     -----
@@ -120,7 +112,7 @@ class PDCController(BlendedGainController):
 
     model: TSModel
     F: np.ndarray
-    premises: Callable = field(default=robot_premises, kw_only=True)
+    premises: Callable | None = field(default=None, kw_only=True)
     name: str = field(default="pdc-t1", kw_only=True)
     monitor: bool = field(default=True, kw_only=True)
     region_counter: RegionCounter = field(
@@ -128,29 +120,19 @@ class PDCController(BlendedGainController):
     )
 
     def __post_init__(self):
-        if not isinstance(self.model, TSModel):
-            raise InvalidInputError(
-                f"model: expected a fuzzypdc.ts.model.TSModel but found {type(self.model).__name__}"
+        robot_premises = _resolve_premises(self)
+        self._setup_law(
+            PDCLaw(
+                self.model,
+                self.F,
+                self.premises,
+                monitor=self.monitor,
+                region_monitor=self.region_counter,
             )
-        r, n, m = self.model.n_rules, self.model.n_states, self.model.n_inputs
-        F = check_finite("F", check_shape("F", as_array("F", self.F), (r, m, n)))
-        F = F.copy()
-        F.setflags(write=False)
-        object.__setattr__(self, "F", F)
-        if not callable(self.premises):
-            raise InvalidInputError(
-                f"premises: expected a callable premises(e, ref) -> z but found "
-                f"{type(self.premises).__name__}"
-            )
-        # (r, m, n) -> (r, m * n): the blended gain of a batch is one matrix product h @ F
-        flat = F.reshape(r, m * n)
-        object.__setattr__(self, "_F_flat", flat)
-        # Inputs of the compiled kernel, prepared once (the kernel knows the robot's premises).
-        fast = (
-            self.premises is robot_premises
-            and (self.model.n_premises, n, m) == (4, 3, 2)
-            and r == 16
         )
+        n, m = self.model.n_states, self.model.n_inputs
+        # Inputs of the compiled kernel, prepared once (the kernel knows the robot's premises).
+        fast = self.premises is robot_premises and (self.model.n_premises, n, m) == (4, 3, 2)
         object.__setattr__(self, "_kernel_args", None)
         if fast:
             low, high = self.model.low, self.model.high
@@ -163,13 +145,28 @@ class PDCController(BlendedGainController):
                     # the slack of PremiseVariable.contains, for the region counter
                     BOUND_RTOL * np.maximum(1.0, np.maximum(np.abs(low), np.abs(high))),
                     _kernels._bits_arg(np.ascontiguousarray(self.model.bits, dtype=float)),
-                    np.ascontiguousarray(flat),
+                    np.ascontiguousarray(self._F_flat),
                 ),
             )
 
-    def weights(self, z) -> np.ndarray:
-        """Rule weights ``h_i(z)``, the firing strengths of the model, shape (r,) or (N, r)."""
-        return self.model.firing_strengths(z)
+    def kernel_spec(self):
+        """What the simulator's fused closed loop needs (`fuzzypdc.robot._kernels.KernelSpec`).
+
+        None, so that the numpy path runs, unless the premises are the robot's and the
+        controller is exactly a `PDCController`: a subclass may change the law, and takes the
+        compiled loop only by defining ``kernel_spec`` itself.
+        """
+        if type(self) is not PDCController or self._kernel_args is None:
+            return None
+        model = self.model
+        return _kernels.KernelSpec(
+            "pdc-t1",
+            low=np.ascontiguousarray(model.low, dtype=float),
+            high=np.ascontiguousarray(model.high, dtype=float),
+            bits=np.ascontiguousarray(model.bits, dtype=float),
+            F=np.ascontiguousarray(self.F, dtype=float),
+            counter=self.region_counter if self.monitor else None,
+        )
 
     def _feedback_kernel(self, e, ref):
         """The compiled kernel for ``e`` of shape (3,) or (N, 3); None to use the numpy path."""
@@ -197,13 +194,7 @@ class PDCController(BlendedGainController):
         if self.monitor:
             counts = np.zeros((1, 5), dtype=np.int64)
             _kernels._pdc_batch_counted(ee, v_R, omega_R, low, high, slack, bits, F6, out, counts)
-            c = self.region_counter
-            c.n_evaluations += n_rows
-            c.n_outside += int(counts[0, 4])
-            per = counts[0, :4].copy()
-            c.n_outside_per_premise = (
-                per if c.n_outside_per_premise is None else (c.n_outside_per_premise + per)
-            )
+            self.region_counter.add(n_rows, int(counts[0, 4]), counts[0, :4].copy())
         elif n_rows >= 2048:
             _kernels._pdc_batch_parallel(ee, v_R, omega_R, low, high, bits, F6, out)
         else:
@@ -217,17 +208,23 @@ class PDCController(BlendedGainController):
             "F": self.F.tolist(),
         }
 
-    def _count(self, z) -> None:
-        z = np.asarray(z, dtype=float).reshape(-1, self.model.n_premises)
-        pvs = self.model.premises
-        out = np.stack([~pv.contains(z[:, j]) for j, pv in enumerate(pvs)], axis=1)
-        c = self.region_counter
-        c.n_evaluations += z.shape[0]
-        c.n_outside += int(out.any(axis=1).sum())
-        per = out.sum(axis=0)
-        c.n_outside_per_premise = (
-            per if c.n_outside_per_premise is None else (c.n_outside_per_premise + per)
+
+def _resolve_premises(controller) -> Callable:
+    """Put the robot's premises in place of None; refuse a non-callable. Returns the robot's.
+
+    `fuzzypdc.robot.tracking` builds controllers of this module (``ReducedDesign.controller``),
+    so it is imported here, when a controller is made, not when this module is.
+    """
+    from fuzzypdc.robot.tracking import premises as robot_premises
+
+    if controller.premises is None:
+        object.__setattr__(controller, "premises", robot_premises)
+    elif not callable(controller.premises):
+        raise InvalidInputError(
+            f"premises: expected a callable premises(e, ref) -> z but found "
+            f"{type(controller.premises).__name__}"
         )
+    return robot_premises
 
 
 def _rows(x, n_rows: int):
