@@ -1,0 +1,351 @@
+"""Tests of the generic PDC laws: the formula by hand, batch against rows, checks, the region.
+
+Also the import contract of `fuzzypdc.pdc` (generic library: no robot, no numba) and the
+absence of module-level import cycles in the package.
+"""
+
+import ast
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.pdc import IT2PDCLaw, PDCLaw, RegionMonitor
+from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel
+from fuzzypdc.ts.model import PremiseVariable, TSModel
+
+TOL = 1e-12  # the law against the same sums written out: rounding only
+N_STATES, N_INPUTS = 3, 2
+PREMISES = (PremiseVariable("sin(x0)", -0.8, 0.9), PremiseVariable("x1 x2", -0.5, 0.4))
+
+
+def premises_of(x):
+    """Two premises that are no states: ``z = (sin x0, x1 x2)``."""
+    x = np.asarray(x, dtype=float)
+    return np.stack([np.sin(x[..., 0]), x[..., 1] * x[..., 2]], axis=-1)
+
+
+@pytest.fixture(scope="module")
+def model():
+    rng = np.random.default_rng(11)
+    r = 2 ** len(PREMISES)
+    return TSModel(
+        A=rng.normal(size=(r, N_STATES, N_STATES)),
+        B=rng.normal(size=(r, N_STATES, N_INPUTS)),
+        premises=PREMISES,
+    )
+
+
+@pytest.fixture(scope="module")
+def gains(model):
+    return np.random.default_rng(12).normal(size=(model.n_rules, N_INPUTS, N_STATES))
+
+
+@pytest.fixture(scope="module")
+def states():
+    # some rows leave the bounds (|x1 x2| up to 1), so clipping is exercised too
+    return np.random.default_rng(13).uniform(-1.0, 1.0, (50, N_STATES))
+
+
+def _hand(model, F, z, x):
+    """``-sum_i h_i F_i x`` with ``h_i = prod_j M_j^{bit}(z_j)`` from the sector formula."""
+    h = np.ones(model.n_rules)
+    for i in range(model.n_rules):
+        for j, pv in enumerate(model.premises):
+            hi = min(max((z[j] - pv.low) / (pv.high - pv.low), 0.0), 1.0)
+            h[i] *= hi if model.bits[i, j] else 1.0 - hi
+    return -sum(h[i] * F[i] @ x for i in range(model.n_rules))
+
+
+def test_law_equals_the_sum_by_hand(model, gains, states):
+    law = PDCLaw(model, gains, premises_of)
+    u = law(states)
+    assert u.shape == (len(states), N_INPUTS)
+    for k, x in enumerate(states):
+        want = _hand(model, gains, premises_of(x), x)
+        np.testing.assert_allclose(u[k], want, atol=TOL, rtol=0)
+
+
+def test_batched_equals_row_by_row(model, gains, states):
+    law = PDCLaw(model, gains, premises_of)
+    U = law(states)
+    K = law.gains(premises_of(states))
+    assert K.shape == (len(states), N_INPUTS, N_STATES)
+    for k, x in enumerate(states):
+        one = law(x)
+        assert one.shape == (N_INPUTS,)
+        np.testing.assert_allclose(one, U[k], atol=TOL, rtol=0)
+        np.testing.assert_allclose(law.gains(premises_of(x)), K[k], atol=TOL, rtol=0)
+
+
+def test_equal_gains_give_linear_state_feedback(model, states):
+    F0 = np.array([[1.0, -2.0, 0.5], [0.3, 0.0, 4.0]])
+    law = PDCLaw(model, np.broadcast_to(F0, (model.n_rules, N_INPUTS, N_STATES)), premises_of)
+    # 3 x: premises far outside the bounds, where the grades are clipped; still -F0 x
+    for x in (states, 3.0 * states):
+        np.testing.assert_allclose(law(x), -x @ F0.T, atol=TOL, rtol=0)
+
+
+def test_gains_are_the_firing_strength_blend(model, gains, states):
+    law = PDCLaw(model, gains, premises_of)
+    z = premises_of(states)
+    h = model.firing_strengths(z)
+    np.testing.assert_allclose(law.gains(z), np.einsum("ni,iab->nab", h, gains), atol=TOL)
+    np.testing.assert_allclose(law.weights(z), h, atol=0, rtol=0)
+
+
+def test_state_index_premises_equal_the_selection(gains, states):
+    prem = (PremiseVariable("x2", -1.0, 1.0), PremiseVariable("x0", -0.5, 0.5))
+    rng = np.random.default_rng(14)
+    model = TSModel(A=rng.normal(size=(4, 3, 3)), B=rng.normal(size=(4, 3, 2)), premises=prem)
+    by_index = PDCLaw(model, gains, (2, 0))
+    by_function = PDCLaw(model, gains, lambda x: x[..., [2, 0]])
+    np.testing.assert_allclose(by_index(states), by_function(states), atol=0, rtol=0)
+    with pytest.raises(InvalidInputError, match="state-index premises .* take no further"):
+        by_index(states, "a reference")
+
+
+def test_signals_reach_the_premise_function(model, gains, states):
+    seen = []
+
+    def prem(x, scale, *, _seen=seen):
+        _seen.append(scale)
+        return scale * premises_of(x)
+
+    law = PDCLaw(model, gains, prem)
+    np.testing.assert_allclose(
+        law(states, 0.5), PDCLaw(model, gains, lambda x: 0.5 * premises_of(x))(states), atol=0
+    )
+    assert seen == [0.5]
+
+
+def test_premises_are_required(model, gains):
+    with pytest.raises(InvalidInputError, match="premises: .* found None; .* cannot guess"):
+        PDCLaw(model, gains)
+    with pytest.raises(InvalidInputError, match="premises: expected 2 state indices"):
+        PDCLaw(model, gains, (0,))
+    with pytest.raises(InvalidInputError, match=r"premises\[1\]: expected a state index in"):
+        PDCLaw(model, gains, (0, 3))
+    with pytest.raises(InvalidInputError, match=r"premises\[0\]: expected a state index"):
+        PDCLaw(model, gains, (True, 1))
+    with pytest.raises(InvalidInputError, match="premises: expected a callable"):
+        PDCLaw(model, gains, "x0")
+
+
+def test_bad_inputs_are_refused(model, gains, states):
+    with pytest.raises(InvalidInputError, match=r"F: expected shape \(4, 2, 3\) but found"):
+        PDCLaw(model, gains[:, :, :2], premises_of)
+    with pytest.raises(InvalidInputError, match="F: expected finite"):
+        PDCLaw(model, np.where(gains > 1, np.nan, gains), premises_of)
+    with pytest.raises(InvalidInputError, match="model: expected a fuzzypdc.ts.model.TSModel"):
+        PDCLaw(model.A, gains, premises_of)
+    with pytest.raises(InvalidInputError, match="region_monitor"):
+        PDCLaw(model, gains, premises_of, region_monitor={})
+    with pytest.raises(TypeError):
+        PDCLaw(model, gains, premises_of, False)  # options are keyword-only
+    law = PDCLaw(model, gains, premises_of)
+    with pytest.raises(InvalidInputError, match=r"x: expected shape \(3,\) or \(N, 3\)"):
+        law(states[:, :2])
+    with pytest.raises(InvalidInputError, match=r"x: expected shape"):
+        law(states[None])
+    bad = states.copy()
+    bad[4, 1] = np.inf
+    with pytest.raises(InvalidInputError, match=r"x: expected finite numbers but found inf"):
+        law(bad)
+    wrong = PDCLaw(model, gains, lambda x: premises_of(x)[..., :1])
+    with pytest.raises(InvalidInputError, match=r"premises\(x\): expected shape \(50, 2\)"):
+        wrong(states)
+    shared = PDCLaw(model, gains, lambda x: premises_of(x[0]))  # one row for the whole batch
+    with pytest.raises(InvalidInputError, match=r"premises\(x\): expected shape \(50, 2\)"):
+        shared(states)
+
+
+def test_region_monitor_counts_by_hand(model, gains, states):
+    law = PDCLaw(model, gains, premises_of)
+    z = premises_of(states)
+    out = np.stack([~pv.contains(z[:, j]) for j, pv in enumerate(model.premises)], axis=1)
+    assert 0 < out.any(axis=1).sum() < len(states)  # the data exercises both cases
+    law(states)
+    law(states[0])
+    mon = law.region_monitor
+    assert mon.n_evaluations == len(states) + 1
+    assert mon.n_outside == out.any(axis=1).sum() + out[0].any()
+    np.testing.assert_array_equal(mon.n_outside_per_premise, out.sum(axis=0) + out[0])
+    assert mon.fraction_outside == mon.n_outside / mon.n_evaluations
+    np.testing.assert_array_equal(law.outside(states), out.any(axis=1))
+    assert mon.n_evaluations == len(states) + 1  # outside() tests, it does not count
+    mon.clear()
+    assert (mon.n_evaluations, mon.n_outside, mon.n_outside_per_premise) == (0, 0, None)
+    assert mon.fraction_outside == 0.0
+
+
+def test_a_premise_on_its_bound_is_inside(model, gains):
+    law = PDCLaw(model, gains, lambda x: x[..., :2])
+    on_bounds = np.array([[-0.8, 0.4, 0.0], [0.9, -0.5, 0.0]])
+    assert not law.outside(on_bounds).any()
+    assert law.outside(on_bounds + [[0.0, 1e-6, 0.0], [1e-6, 0.0, 0.0]]).all()
+
+
+def test_monitor_off_and_shared_monitor(model, gains, states):
+    quiet = PDCLaw(model, gains, premises_of, monitor=False)
+    quiet(states)
+    assert quiet.region_monitor.n_evaluations == 0
+    mon = RegionMonitor()
+    a = PDCLaw(model, gains, premises_of, region_monitor=mon)
+    b = PDCLaw(model, 2.0 * gains, premises_of, region_monitor=mon)
+    a(states)
+    b(states[:7])
+    assert mon.n_evaluations == len(states) + 7
+
+
+def test_law_arrays_are_read_only_copies(model, gains, states):
+    F = gains.copy()
+    law = PDCLaw(model, F, premises_of)
+    u = law(states)
+    F[:] = 0.0
+    np.testing.assert_allclose(law(states), u, atol=0)
+    with pytest.raises(ValueError):
+        law.F[0, 0, 0] = 1.0
+    assert (law.n_rules, law.n_states, law.n_inputs, law.n_premises) == (4, 3, 2, 2)
+
+
+# -- interval type-2 ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def it2_model(model):
+    prem = (IT2Premise("sin(x0)", -0.8, -0.6, 0.7, 0.9), IT2Premise("x1 x2", -0.5, -0.4, 0.1, 0.4))
+    return IT2TSModel(outer=model, premises=prem)
+
+
+@pytest.mark.parametrize("m", [0.0, 0.3, 0.5, 1.0])
+def test_it2_law_blends_lower_and_upper_strengths(it2_model, gains, states, m):
+    law = IT2PDCLaw(it2_model, gains, premises_of, weight_m=m)
+    u = law(states)
+    for k, x in enumerate(states):
+        f = it2_model.firing_strengths(premises_of(x))
+        want = -sum(((1 - m) * f.lower[i] + m * f.upper[i]) * gains[i] @ x for i in range(4))
+        np.testing.assert_allclose(u[k], want, atol=TOL, rtol=0)
+        np.testing.assert_allclose(law(x), u[k], atol=TOL, rtol=0)
+
+
+def test_it2_law_with_zero_width_footprints_is_the_type1_law(model, gains, states):
+    flat = IT2TSModel(outer=model, premises=tuple(IT2Premise.type1(p) for p in model.premises))
+    t1 = PDCLaw(model, gains, premises_of)(states)
+    for m in (0.0, 0.5, 1.0):
+        u = IT2PDCLaw(flat, gains, premises_of, weight_m=m)(states)
+        np.testing.assert_allclose(u, t1, atol=TOL, rtol=0)
+
+
+def test_it2_law_checks_and_region(it2_model, model, gains, states):
+    with pytest.raises(InvalidInputError, match="weight_m: expected a number in"):
+        IT2PDCLaw(it2_model, gains, premises_of, weight_m=1.5)
+    with pytest.raises(InvalidInputError, match="weight_m"):
+        IT2PDCLaw(it2_model, gains, premises_of, weight_m="half")
+    with pytest.raises(InvalidInputError, match="model: expected an IT2TSModel"):
+        IT2PDCLaw(model, gains, premises_of)
+    with pytest.raises(InvalidInputError, match="premises"):
+        IT2PDCLaw(it2_model, gains)
+    law = IT2PDCLaw(it2_model, gains, premises_of)
+    law(states)
+    # the region of an IT2 model is its outer bounds: the same rows as for the type-1 model
+    np.testing.assert_array_equal(
+        law.outside(states), PDCLaw(model, gains, premises_of).outside(states)
+    )
+    assert law.region_monitor.n_outside == law.outside(states).sum()
+
+
+# -- the robot's controllers are these laws ------------------------------------------------
+
+
+def test_robot_controllers_share_the_law_and_its_monitor():
+    from fuzzypdc.robot.controllers.pdc import PDCController, RegionCounter
+    from fuzzypdc.robot.tracking import premises, premises_from_ranges, robot_ts_model_from_premises
+
+    model = robot_ts_model_from_premises(premises_from_ranges(v_R=(0.8, 1.2), omega_R=(0.2, 1.0)))
+    F = np.random.default_rng(5).normal(size=(16, 2, 3))
+    ctrl = PDCController(model, F)
+    assert isinstance(ctrl.law, PDCLaw) and ctrl.premises is premises
+    assert RegionCounter is RegionMonitor and ctrl.law.region_monitor is ctrl.region_counter
+    rng = np.random.default_rng(6)
+    e = rng.uniform(-0.3, 0.3, (20, 3))
+
+    class Ref:
+        v_R = rng.uniform(0.8, 1.2, 20)
+        omega_R = rng.uniform(0.2, 1.0, 20)
+
+    np.testing.assert_allclose(ctrl.feedback(0.0, e, Ref, None), ctrl.law(e, Ref), atol=1e-10)
+
+
+# -- import contract -----------------------------------------------------------------------
+
+SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "fuzzypdc"
+
+
+def test_generic_pdc_imports_no_application_nor_numba():
+    code = (
+        "import sys, fuzzypdc.pdc\n"
+        "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'matplotlib') or "
+        "m.startswith(('fuzzypdc.robot', 'fuzzypdc.study', 'fuzzypdc.report', 'fuzzypdc.cli')))\n"
+        "print(','.join(bad))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert done.stdout.strip() == ""
+
+
+def _module_level_imports():
+    """``{module: set of fuzzypdc modules it imports at module level}`` for the package."""
+    modules = {}
+    for path in SRC.rglob("*.py"):
+        parts = path.relative_to(SRC.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        modules[name] = path
+    graph = {}
+    for name, path in modules.items():
+        deps = set()
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("fuzzypdc"):
+                deps.add(node.module)
+                deps.update(f"{node.module}.{a.name}" for a in node.names)
+            elif isinstance(node, ast.Import):
+                deps.update(a.name for a in node.names)
+        graph[name] = {d for d in deps if d in modules and d != name}
+    return graph
+
+
+def test_no_module_level_import_cycles():
+    graph = _module_level_imports()
+    assert "fuzzypdc.robot.controllers.pdc" not in graph["fuzzypdc.robot._kernels"]
+    assert "fuzzypdc.robot.tracking" not in graph["fuzzypdc.robot.controllers.pdc"]
+    state = {}
+
+    def visit(v, stack):
+        state[v] = "open"
+        for w in sorted(graph[v]):
+            if state.get(w) == "open":
+                raise AssertionError("import cycle: " + " -> ".join(stack + [v, w]))
+            if w not in state:
+                visit(w, stack + [v])
+        state[v] = "done"
+
+    for v in sorted(graph):
+        if v not in state:
+            visit(v, [])
+
+
+def test_kernels_import_no_pdc_controller_anywhere():
+    """Not even inside a function: the controllers hand the kernels what they need."""
+    tree = ast.parse((SRC / "robot" / "_kernels.py").read_text())
+    names = {
+        node.module
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and node.module is not None
+    }
+    assert not {m for m in names if m.startswith("fuzzypdc.robot.controllers.")} - {
+        "fuzzypdc.robot.controllers.classical"
+    }
