@@ -5,6 +5,7 @@ absence of module-level import cycles in the package.
 """
 
 import ast
+import os
 import pathlib
 import subprocess
 import sys
@@ -292,8 +293,15 @@ def test_generic_pdc_imports_no_application_nor_numba():
         "m.startswith(('fuzzypdc.robot', 'fuzzypdc.study', 'fuzzypdc.report', 'fuzzypdc.cli')))\n"
         "print(','.join(bad))\n"
     )
+    # this checkout's sources first, whatever copy of the package the interpreter has installed
+    path = os.pathsep.join(filter(None, [str(SRC.parent), os.environ.get("PYTHONPATH")]))
     done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": path},
     )
     assert done.stdout.strip() == ""
 
