@@ -24,19 +24,22 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from fuzzypdc._validation import as_array, check_finite, check_positive, check_shape
 from fuzzypdc.errors import InvalidInputError, PathError
 
 __all__ = [
     "BezierCurve",
+    "CurveBatch",
+    "hodograph",
+    "constant_rate",
     "EndPoses",
     "TimeLaw",
     "TimeProfile",
@@ -53,10 +56,12 @@ __all__ = [
 _CUSP_RTOL = 1e-6
 #: Grid used to bracket minima of |B'|^2 and extremes of the reference signals.
 _SEARCH_GRID = 4001
-#: Bounded Brent refinement tolerance on the parameter s.
-_REFINE_XATOL = 1e-12
-#: At most this many grid minima are refined.
+#: At most this many grid minima are refined per path.
 _MAX_REFINE = 16
+#: Golden-section steps of a refinement: the two-cell bracket of a 4001-point grid (5e-4)
+#: shrinks by 0.618 each, to about 1e-16 in s.
+_GOLDEN_ITERATIONS = 60
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 #: Points of the dense unwrapped heading table.
 _THETA_TABLE = 4097
 #: Cells of the s grid on which the arc-length table is integrated (8-point Gauss per cell).
@@ -242,7 +247,7 @@ class BezierCurve:
         -------
         ndarray, shape s.shape + (2,)  [m]
         """
-        return _bernstein(self.control_points, np.asarray(s, dtype=float))
+        return self._batch.points(np.asarray(s, dtype=float)[..., None])[..., 0, :]
 
     def derivative(self, s: float | np.ndarray, order: int = 1) -> np.ndarray:
         """Exact ``order``-th derivative ``d^r B / ds^r`` through the hodograph.
@@ -263,7 +268,7 @@ class BezierCurve:
         s = np.asarray(s, dtype=float)
         if order > self.degree:
             return np.zeros(s.shape + (2,))
-        return _bernstein(self.hodograph_points(order), s)
+        return self._batch.derivative(s[..., None], order)[..., 0, :]
 
     def hodograph_points(self, order: int = 1) -> np.ndarray:
         """Control points of the ``order``-th derivative curve.
@@ -274,10 +279,7 @@ class BezierCurve:
         -------
         ndarray, shape (k + 1 - order, 2)
         """
-        k = self.degree
-        if order > k:
-            return np.zeros((1, 2))
-        return math.perm(k, order) * np.diff(self.control_points, n=order, axis=0)
+        return hodograph(self.control_points, order)
 
     def arc_length(self, *, n: int = 16, cells: int = 64) -> float:
         """Length ``int_0^1 |B'(s)| ds`` by composite Gauss-Legendre quadrature.
@@ -307,35 +309,26 @@ class BezierCurve:
         -------
         ndarray, shape s.shape
         """
-        d1, d2 = self.derivative(s, 1), self.derivative(s, 2)
-        return _cross(d1, d2) / np.linalg.norm(d1, axis=-1) ** 3
+        return _rates(self.derivative(s, 1), self.derivative(s, 2), 1.0)[2]
 
     def check_regular(self) -> None:
         """Refuse a curve with ``B'(s) = 0`` for some ``s in [0, 1]`` (a cusp).
 
-        ``|B'|^2`` is minimised on a dense grid, each local minimum refined by bounded Brent
-        search. A minimum below ``1e-6`` times the size of the hodograph (its largest control
-        point) counts as zero.
+        ``|B'|^2`` is minimised on a dense grid, the best local minima refined by golden-section
+        search (`CurveBatch.slowest`). A minimum below ``1e-6`` times the size of the hodograph
+        (its largest control point) counts as zero.
 
         Raises
         ------
         PathError
             Naming the parameter ``s`` of the cusp and the control points to move.
         """
-        Q = self.hodograph_points(1)
-        scale = float(np.max(np.hypot(Q[:, 0], Q[:, 1])))
+        s_min, speed, scale = (float(x[0]) for x in self._batch.slowest())
         if scale == 0.0:
             raise PathError(
                 "control_points: all control points coincide, so the path is a single point; "
                 "give distinct control points"
             )
-
-        def speed2(s: float | np.ndarray) -> np.ndarray:
-            d = _bernstein(Q, np.asarray(s, dtype=float))
-            return np.sum(d * d, axis=-1)
-
-        s_min, f_min = _global_extreme(speed2, minimise=True)
-        speed = math.sqrt(max(f_min, 0.0))
         if speed <= _CUSP_RTOL * scale:
             raise PathError(
                 f"control_points: B'(s) = 0 at s={s_min:.6g} (|B'| = {speed:.3g} m against a "
@@ -351,8 +344,13 @@ class BezierCurve:
         if pairs:
             return f"coincident control points {', '.join(pairs)}: move them apart"
         # The hodograph term k (P_{j+1} - P_j) with the largest Bernstein weight at s.
-        j = int(np.argmax(_bernstein_basis(k - 1, np.asarray(s))))
+        j = int(np.argmax(list(_bernstein_terms(k - 1, float(s)))))
         return f"move P{j} or P{j + 1} (they dominate B'(s) there) or lengthen the handles"
+
+    @cached_property
+    def _batch(self) -> CurveBatch:
+        """This curve as the batch of one that every evaluation goes through."""
+        return CurveBatch(self.control_points[None])
 
 
 # --------------------------------------------------------------------------------------------
@@ -508,11 +506,7 @@ class _ConstantRateProfile(TimeProfile):
         return self._T
 
     def evaluate(self, t: np.ndarray) -> TimeLawSample:
-        t = np.asarray(t, dtype=float)
-        moving = (t >= 0.0) & (t <= self._T)
-        s = np.clip(t / self._T, 0.0, 1.0)
-        s_dot = np.where(moving, 1.0 / self._T, 0.0)
-        return TimeLawSample(s, s_dot, np.zeros_like(s))
+        return constant_rate(t, self._T)
 
 
 class _ArcLengthTable:
@@ -694,8 +688,6 @@ class Reference:
     curve: BezierCurve
     time_law: TimeLaw = FixedDuration(1.0)
     _profile: TimeProfile = field(init=False, repr=False)
-    _s_table: np.ndarray = field(init=False, repr=False)
-    _theta_table: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.curve, BezierCurve):
@@ -706,10 +698,6 @@ class Reference:
                 f"{type(self.time_law).__name__}"
             )
         self.curve.check_regular()
-        s_tab = np.linspace(0.0, 1.0, _THETA_TABLE)
-        d1 = self.curve.derivative(s_tab)
-        object.__setattr__(self, "_s_table", s_tab)
-        object.__setattr__(self, "_theta_table", np.unwrap(np.arctan2(d1[:, 1], d1[:, 0])))
         object.__setattr__(self, "_profile", self.time_law.bind(self.curve))
 
     @property
@@ -725,10 +713,7 @@ class Reference:
     def heading(self, s: float | np.ndarray) -> np.ndarray:
         """Unwrapped heading ``theta_R(s)`` [rad], continuous from ``theta_R(0)`` in (-pi, pi]."""
         s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
-        d1 = self.curve.derivative(s)
-        raw = np.arctan2(d1[..., 1], d1[..., 0])
-        j = np.rint(s * (_THETA_TABLE - 1)).astype(int)
-        return raw + 2.0 * np.pi * np.rint((self._theta_table[j] - raw) / (2.0 * np.pi))
+        return self.curve._batch.heading(s[..., None])[..., 0]
 
     def sample(self, t: float | np.ndarray) -> ReferenceSample:
         """Reference signals at times ``t``.
@@ -748,22 +733,9 @@ class Reference:
             t = check_finite("t", as_array("t", t))
         except InvalidInputError as exc:
             raise PathError(str(exc)) from None
-        s, s_dot, _ = self._profile.evaluate(t)
-        xy = self.curve.evaluate(s)
-        d1, d2 = self.curve.derivative(s, 1), self.curve.derivative(s, 2)
-        speed = np.linalg.norm(d1, axis=-1)
-        kappa = _cross(d1, d2) / speed**3
-        v_R = speed * s_dot
-        return ReferenceSample(
-            t=t,
-            s=s,
-            x_R=xy[..., 0],
-            y_R=xy[..., 1],
-            theta_R=self.heading(s),
-            v_R=v_R,
-            omega_R=kappa * v_R,
-            kappa=kappa,
-        )
+        law = self._profile.evaluate(t)
+        one = self.curve._batch.sample(t[..., None], TimeLawSample(*(x[..., None] for x in law)))
+        return ReferenceSample(**{f.name: getattr(one, f.name)[..., 0] for f in fields(one)})
 
     def premise_grid(self, n: int) -> ReferenceSample:
         """Reference sampled at ``n`` equally spaced times over ``[0, duration]``."""
@@ -772,9 +744,10 @@ class Reference:
     def summary(self) -> dict[str, float]:
         """Extremes of ``v_R`` and ``omega_R`` over ``[0, duration]``, as python floats.
 
-        For ``FixedDuration`` the extremes are exact: dense grid, then bounded Brent refinement
-        in ``s`` to about ``1e-12``. For ``FastestTimeLaw`` they are read from the arc-length
-        table (``v_R`` is piecewise linear in time, so its extremes are at the nodes).
+        For ``FixedDuration`` the extremes are exact: dense grid, then golden-section refinement
+        in ``s`` to about ``1e-13`` (`CurveBatch.rate_extremes`). For ``FastestTimeLaw`` they are
+        read from the arc-length table (``v_R`` is piecewise linear in time, so its extremes are
+        at the nodes).
 
         Returns
         -------
@@ -784,19 +757,9 @@ class Reference:
         """
         prof = self._profile
         if isinstance(prof, _ConstantRateProfile):
-            T = prof.duration
-
-            def v_of_s(s):
-                return np.linalg.norm(self.curve.derivative(s), axis=-1) / T
-
-            def omega_of_s(s):
-                d1, d2 = self.curve.derivative(s, 1), self.curve.derivative(s, 2)
-                return _cross(d1, d2) / np.sum(d1 * d1, axis=-1) / T
-
-            v_min = _global_extreme(v_of_s, minimise=True)[1]
-            v_max = _global_extreme(v_of_s, minimise=False)[1]
-            w_min = _global_extreme(omega_of_s, minimise=True)[1]
-            w_max = _global_extreme(omega_of_s, minimise=False)[1]
+            ext = self.curve._batch.rate_extremes(np.array([prof.duration]))
+            v_min, v_max = ext["v_R_min"][0], ext["v_R_max"][0]
+            w_min, w_max = ext["omega_R_min"][0], ext["omega_R_max"][0]
         else:
             ref = self.sample(getattr(prof, "t_nodes", np.linspace(0, prof.duration, 20001)))
             v_min, v_max = ref.v_R.min(), ref.v_R.max()
@@ -860,45 +823,317 @@ def paper_path(label: str) -> BezierCurve:
 
 
 # --------------------------------------------------------------------------------------------
+# The batched core: N curves evaluated together (one path is N = 1)
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class CurveBatch:
+    """``N`` Bezier curves of one degree, evaluated together; the core of the reference signals.
+
+    Every evaluation in this package goes through here: `BezierCurve.evaluate` and
+    `BezierCurve.derivative` (``N = 1``), `Reference.sample` (``N = 1``),
+    `fuzzypdc.robot.family.ReferenceFamily` and `fuzzypdc.study.points.PathBatch`. The curve
+    parameter ``s`` carries the path on its last axis, shape ``(..., N)``; results have shape
+    ``s.shape`` or ``s.shape + (2,)``.
+
+    Parameters
+    ----------
+    control_points : array_like, shape (N, k + 1, 2)  [m]
+        Control polygons, ``k >= 1``, finite. Stored read-only with the hodographs
+        ``k (P_{i+1} - P_i)`` and ``k (k - 1) Delta^2 P_i`` [1]_.
+
+    Raises
+    ------
+    PathError
+        If ``control_points`` has the wrong shape or non-finite entries.
+
+    Examples
+    --------
+    >>> arch, line = [[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]], [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]
+    >>> batch = CurveBatch([arch, line])
+    >>> batch.points(np.array([0.5, 0.5]))
+    array([[1. , 0.5],
+           [1. , 0. ]])
+    """
+
+    control_points: np.ndarray
+    _hodographs: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        try:
+            P = as_array("control_points", self.control_points, ndim=3)
+            check_shape("control_points", P, (None, None, 2))
+            check_finite("control_points", P)
+        except InvalidInputError as exc:
+            raise PathError(str(exc)) from None
+        if P.shape[0] < 1 or P.shape[1] < 2:
+            raise PathError(
+                f"control_points: expected shape (N, k + 1, 2) with N >= 1 and degree k >= 1 but "
+                f"found {P.shape}; give at least one curve of at least two control points"
+            )
+        P = P.copy()
+        P.flags.writeable = False
+        object.__setattr__(self, "control_points", P)
+        object.__setattr__(self, "_hodographs", (hodograph(P, 1), hodograph(P, 2)))
+
+    @classmethod
+    def of(cls, curves: Sequence[BezierCurve]) -> CurveBatch:
+        """The batch of ``curves``; lower degrees are raised to the highest (same curves) [1]_."""
+        k = max(c.degree for c in curves)
+        return cls(np.stack([_elevate(c.control_points, k) for c in curves]))
+
+    @property
+    def n_paths(self) -> int:
+        """``N``."""
+        return self.control_points.shape[0]
+
+    @property
+    def degree(self) -> int:
+        """Degree ``k`` shared by the curves."""
+        return self.control_points.shape[1] - 1
+
+    def points(self, s: np.ndarray) -> np.ndarray:
+        """``B(s)`` of every curve, ``s`` of shape ``(..., N)``; shape ``s.shape + (2,)`` [m]."""
+        return _bezier(self.control_points, s)
+
+    def derivative(self, s: np.ndarray, order: int = 1) -> np.ndarray:
+        """``d^r B / ds^r`` of every curve through the hodograph; shape ``s.shape + (2,)``."""
+        if order <= 2:
+            Q = (self.control_points, *self._hodographs)[order]
+        else:
+            Q = hodograph(self.control_points, order)
+        return _bezier(Q, s)
+
+    @cached_property
+    def theta_table(self) -> np.ndarray:
+        """Unwrapped ``atan2(B'_y, B'_x)`` on 4097 equal steps of ``s``, shape (4097, N)."""
+        s = np.broadcast_to(
+            np.linspace(0.0, 1.0, _THETA_TABLE)[:, None], (_THETA_TABLE, self.n_paths)
+        )
+        d1 = self.derivative(s)
+        return np.unwrap(np.arctan2(d1[..., 1], d1[..., 0]), axis=0)
+
+    def heading(self, s: np.ndarray, d1: np.ndarray | None = None) -> np.ndarray:
+        """Unwrapped heading ``theta_R(s)`` [rad] at ``s`` in ``[0, 1]`` of shape ``(..., N)``.
+
+        ``atan2`` of ``B'(s)`` (``d1`` if already computed), moved by the multiple of ``2 pi``
+        that puts it nearest the table value at the closest table point.
+        """
+        d1 = self.derivative(s) if d1 is None else d1
+        j = np.rint(s * (_THETA_TABLE - 1)).astype(int).reshape(-1, self.n_paths)
+        near = np.take_along_axis(self.theta_table, j, axis=0).reshape(s.shape)
+        return _unwrap_near(np.arctan2(d1[..., 1], d1[..., 0]), near)
+
+    def sample(self, t: np.ndarray, law: TimeLawSample) -> ReferenceSample:
+        """Reference signals of SPEC section 2 at times ``t`` under the time law ``law``.
+
+        Parameters
+        ----------
+        t : ndarray, shape (..., N)  [s]
+        law : TimeLawSample
+            ``s`` [-] in ``[0, 1]`` and ``s_dot`` [1/s] of each path at ``t``, shape ``t.shape``.
+
+        Returns
+        -------
+        ReferenceSample
+            Fields of shape ``t.shape``.
+        """
+        s = law.s
+        xy = self.points(s)
+        d1, d2 = self.derivative(s, 1), self.derivative(s, 2)
+        v_R, omega_R, kappa = _rates(d1, d2, law.s_dot)
+        return ReferenceSample(
+            t=t,
+            s=s,
+            x_R=xy[..., 0],
+            y_R=xy[..., 1],
+            theta_R=self.heading(s, d1),
+            v_R=v_R,
+            omega_R=omega_R,
+            kappa=kappa,
+        )
+
+    def rates(self, s: np.ndarray, durations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``v_R`` [m/s] and ``omega_R`` [rad/s] at ``s`` under ``s = t / T`` (``s_dot = 1 / T``).
+
+        Parameters
+        ----------
+        s : ndarray, shape (..., N)
+        durations : ndarray, shape (N,)  [s]
+        """
+        v_R, omega_R, _ = _rates(
+            self.derivative(s, 1), self.derivative(s, 2), 1.0 / np.asarray(durations, float)
+        )
+        return v_R, omega_R
+
+    def rate_extremes(
+        self, durations: np.ndarray, *, grid: int = _SEARCH_GRID, candidates: int = _MAX_REFINE
+    ) -> dict[str, np.ndarray]:
+        """Extremes of ``v_R`` and ``omega_R`` over ``s in [0, 1]`` under ``s = t / T``.
+
+        A grid of ``grid`` points in ``s``, then golden-section refinement of the best
+        ``candidates`` grid minima of each path (to about 1e-13 in ``s``).
+
+        Parameters
+        ----------
+        durations : ndarray, shape (N,)  [s]
+
+        Returns
+        -------
+        dict
+            ``v_R_min, v_R_max, omega_R_min, omega_R_max`` and ``s_v_R_min, ...`` (the ``s`` of
+            each), each of shape (N,).
+        """
+        T = np.asarray(durations, dtype=float)
+        out = {}
+        for j, key in enumerate(("v_R", "omega_R")):
+            for kind, sign in (("min", 1.0), ("max", -1.0)):
+                s, f = _batched_extreme(
+                    lambda s, j=j: self.rates(s, T)[j], self.n_paths, sign, grid, candidates
+                )
+                out[f"{key}_{kind}"], out[f"s_{key}_{kind}"] = f, s
+        return out
+
+    def slowest(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where each curve is slowest: ``(s, |B'(s)|, hodograph size)``, each shape (N,).
+
+        ``|B'|^2`` is minimised as in `rate_extremes`; the hodograph size is the largest
+        ``|k (P_{i+1} - P_i)|``. A speed below ``_CUSP_RTOL`` times the size is a cusp.
+        """
+
+        def speed2(s):
+            d1 = self.derivative(s)
+            return np.sum(d1 * d1, axis=-1)
+
+        s, f = _batched_extreme(speed2, self.n_paths, 1.0, _SEARCH_GRID, _MAX_REFINE)
+        scale = np.max(np.hypot(*np.moveaxis(self._hodographs[0], -1, 0)), axis=-1)
+        return s, np.sqrt(np.maximum(f, 0.0)), scale
+
+
+def hodograph(control_points: np.ndarray, order: int = 1) -> np.ndarray:
+    """Control points of the ``order``-th derivative curve, ``k! / (k - r)! Delta^r P_i`` [1]_.
+
+    Parameters
+    ----------
+    control_points : ndarray, shape (..., k + 1, 2)
+    order : int
+        ``r >= 0``.
+
+    Returns
+    -------
+    ndarray, shape (..., k + 1 - r, 2), or (..., 1, 2) zeros for ``r > k``
+    """
+    P = np.asarray(control_points, dtype=float)
+    k = P.shape[-2] - 1
+    if order > k:
+        return np.zeros(P.shape[:-2] + (1, 2))
+    return math.perm(k, order) * np.diff(P, n=order, axis=-2)
+
+
+def constant_rate(t: np.ndarray, duration: float | np.ndarray) -> TimeLawSample:
+    """The time law ``s = t / T`` (`FixedDuration`), held at the ends outside ``[0, T]``.
+
+    Parameters
+    ----------
+    t : ndarray, any shape  [s]
+    duration : float or ndarray broadcasting with ``t``  [s]
+        ``T > 0`` (one per path on the last axis for a batch).
+
+    Returns
+    -------
+    TimeLawSample
+        Of the broadcast shape of ``t`` and ``duration``.
+    """
+    t = np.asarray(t, dtype=float)
+    moving = (t >= 0.0) & (t <= duration)
+    s = np.clip(t / duration, 0.0, 1.0)
+    s_dot = np.where(moving, 1.0 / duration, 0.0)
+    return TimeLawSample(s, s_dot, np.zeros_like(s))
+
+
+# --------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------
 
 
-def _bernstein_basis(k: int, s: np.ndarray) -> np.ndarray:
-    """Bernstein polynomials ``C(k, i) s^i (1 - s)^(k - i)``, shape ``s.shape + (k + 1,)``."""
-    i = np.arange(k + 1)
-    binom = np.array([math.comb(k, j) for j in i], dtype=float)
-    s = s[..., None]
-    return binom * s**i * (1.0 - s) ** (k - i)
+def _bernstein_terms(k: int, s: np.ndarray) -> Iterator[np.ndarray]:
+    """The Bernstein polynomials ``C(k, i) s^i (1 - s)^(k - i)``, ``i = 0..k``, one at a time."""
+    u = 1.0 - s
+    for i in range(k + 1):
+        yield math.comb(k, i) * s**i * u ** (k - i)
 
 
-def _bernstein(P: np.ndarray, s: np.ndarray) -> np.ndarray:
-    return _bernstein_basis(P.shape[0] - 1, s) @ P
+def _bezier(P: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Curves ``P (N, k + 1, 2)`` at ``s (..., N)`` in Bernstein form, shape ``s.shape + (2,)``.
+
+    The sum runs over the control points, so every product is elementwise on the whole batch
+    (several times faster than a product with a stacked basis array).
+    """
+    s = np.asarray(s, dtype=float)
+    x = np.zeros(np.broadcast_shapes(s.shape, P.shape[:1]))
+    y = np.zeros_like(x)
+    for i, b in enumerate(_bernstein_terms(P.shape[1] - 1, s)):
+        x += b * P[:, i, 0]
+        y += b * P[:, i, 1]
+    return np.stack([x, y], axis=-1)
+
+
+def _elevate(P: np.ndarray, degree: int) -> np.ndarray:
+    """Control points ``(k + 1, 2)`` of the same curve written at ``degree >= k`` [1]_."""
+    while P.shape[0] - 1 < degree:
+        n = P.shape[0]  # new degree k + 1 = n
+        a = (np.arange(1, n) / n)[:, None]
+        P = np.concatenate([P[:1], a * P[:-1] + (1.0 - a) * P[1:], P[-1:]])
+    return P
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-def _global_extreme(
-    f: Callable[[np.ndarray], np.ndarray], *, minimise: bool
-) -> tuple[float, float]:
-    """Global extreme of a smooth ``f`` on ``[0, 1]``: dense grid, then bounded Brent."""
-    sign = 1.0 if minimise else -1.0
-    grid = np.linspace(0.0, 1.0, _SEARCH_GRID)
-    values = sign * f(grid)
-    # Every interior local minimum of the grid is refined, as is each end point.
-    interior = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:])) + 1
-    # A flat stretch makes every point a grid minimum; refining the best few is enough.
-    interior = interior[np.argsort(values[interior])[:_MAX_REFINE]]
-    best_s, best_f = (0.0, values[0]) if values[0] <= values[-1] else (1.0, values[-1])
-    for i in interior:
-        res = minimize_scalar(
-            lambda x: float(sign * f(np.asarray(x))),
-            bounds=(grid[i - 1], grid[i + 1]),
-            method="bounded",
-            options={"xatol": _REFINE_XATOL},
-        )
-        if res.fun < best_f:
-            best_s, best_f = float(res.x), float(res.fun)
-    return best_s, sign * best_f
+def _rates(
+    d1: np.ndarray, d2: np.ndarray, s_dot: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``v_R = |B'| s_dot``, ``omega_R = kappa v_R`` and ``kappa`` from ``B'``, ``B''`` (SPEC 2)."""
+    speed2 = np.sum(d1 * d1, axis=-1)
+    speed = np.sqrt(speed2)
+    kappa = _cross(d1, d2) / (speed2 * speed)
+    v_R = speed * s_dot
+    return v_R, kappa * v_R, kappa
+
+
+def _unwrap_near(raw: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """``raw`` [rad] moved by the multiple of ``2 pi`` that brings it closest to ``near``."""
+    return raw + 2.0 * np.pi * np.rint((near - raw) / (2.0 * np.pi))
+
+
+def _batched_extreme(
+    f: Callable[[np.ndarray], np.ndarray], n_paths: int, sign: float, grid: int, candidates: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-path global minimum of ``sign * f`` over ``s in [0, 1]``; returns ``(s, f(s))``.
+
+    ``f`` maps ``s (..., N)`` to values of the same shape. The best ``candidates`` local minima
+    of a grid (the ends included) are refined by golden-section search within their two grid
+    cells; the answer is never worse than the grid.
+    """
+    s_grid = np.linspace(0.0, 1.0, grid)
+    values = sign * f(np.broadcast_to(s_grid[:, None], (grid, n_paths)))  # (G, N)
+    edge = np.full((1, n_paths), np.inf)
+    padded = np.concatenate([edge, values, edge], axis=0)
+    is_min = (values <= padded[:-2]) & (values <= padded[2:])
+    cand = np.argsort(np.where(is_min, values, np.inf), axis=0)[:candidates]  # (C, N)
+    lo = s_grid[np.clip(cand - 1, 0, grid - 1)]
+    hi = s_grid[np.clip(cand + 1, 0, grid - 1)]
+    for _ in range(_GOLDEN_ITERATIONS):
+        c = hi - _GOLDEN * (hi - lo)
+        d = lo + _GOLDEN * (hi - lo)
+        left = sign * f(c) < sign * f(d)
+        hi = np.where(left, d, hi)
+        lo = np.where(left, lo, c)
+    s_ref = 0.5 * (lo + hi)
+    s_all = np.concatenate([s_ref, s_grid[cand]], axis=0)
+    f_all = np.concatenate([sign * f(s_ref), np.take_along_axis(values, cand, axis=0)], axis=0)
+    k = np.argmin(f_all, axis=0)
+    cols = np.arange(n_paths)
+    return s_all[k, cols], sign * f_all[k, cols]
