@@ -40,9 +40,16 @@ from scipy.optimize import minimize
 
 from fuzzypdc._validation import as_array, check_finite, check_positive, check_shape
 from fuzzypdc.errors import InvalidInputError, PathError
-from fuzzypdc.robot.kinematics import sinc
-from fuzzypdc.robot.paths import BezierCurve, FixedDuration, Reference, ReferenceSample, paper_path
-from fuzzypdc.robot.tracking import ERROR_BOX, PREMISE_NAMES, check_box
+from fuzzypdc.robot.paths import (
+    BezierCurve,
+    CurveBatch,
+    FixedDuration,
+    Reference,
+    ReferenceSample,
+    constant_rate,
+    paper_path,
+)
+from fuzzypdc.robot.tracking import ERROR_BOX, PREMISE_NAMES, check_box, pad_range, z2_range
 
 __all__ = [
     "PARAMETERS",
@@ -77,19 +84,11 @@ PARAMETER_UNITS = MappingProxyType(
 _POSITIVE = ("d_i", "d_f", "duration")
 _INDEX = {name: k for k, name in enumerate(PARAMETERS)}
 
-#: |B'| below this fraction of the hodograph's size counts as a cusp (as in `fuzzypdc.robot.paths`).
-_CUSP_RTOL = 1e-6
-#: Points of the s grid on which per-path extremes are bracketed.
+#: Points of the s grid on which per-path extremes are bracketed (coarser than one path's 4001:
+#: a family has many paths, and the refinement recovers the digits).
 _EXTREME_GRID = 2049
 #: Grid candidates refined per path and per extreme.
 _N_CANDIDATES = 3
-#: Golden-section iterations (bracket shrinks by 0.618 each, from 2/2048 to ~1e-13).
-_GOLDEN_ITERATIONS = 60
-#: Points of the dense unwrapped-heading table per path (as in `fuzzypdc.robot.paths`).
-_THETA_TABLE = 4097
-#: A degenerate premise range is widened by this much relative to max(1, |value|) (the same pad
-#: as `fuzzypdc.robot.tracking`, so that a straight path still has two sector sets).
-_DEGENERATE_PAD = 1e-6
 
 
 def nominal_parameters(curve: BezierCurve | None = None, *, duration: float = 1.0) -> dict:
@@ -528,15 +527,8 @@ class ReferenceFamily:
         T = p[:, _INDEX["duration"]].copy()
         T.setflags(write=False)
         object.__setattr__(self, "durations", T)
-        Q1 = 3.0 * np.diff(P, axis=1)  # (N, 3, 2) hodograph
-        Q2 = 2.0 * np.diff(Q1, axis=1)  # (N, 2, 2)
-        object.__setattr__(self, "_Q1", Q1)
-        object.__setattr__(self, "_Q2", Q2)
+        object.__setattr__(self, "_batch", CurveBatch(P))
         self._check_regular()
-        s_tab = np.linspace(0.0, 1.0, _THETA_TABLE)
-        d1 = _bezier(Q1, np.broadcast_to(s_tab[:, None], (_THETA_TABLE, self.n_paths)))
-        table = np.unwrap(np.arctan2(d1[..., 1], d1[..., 0]), axis=0)  # (S, N)
-        object.__setattr__(self, "_theta_table", table)
 
     # -- construction ----------------------------------------------------------------------
     @classmethod
@@ -594,28 +586,8 @@ class ReferenceFamily:
         except InvalidInputError as exc:
             raise PathError(str(exc)) from None
         tt = t[..., None]
-        T = self.durations
-        moving = (tt >= 0.0) & (tt <= T)
-        s = np.clip(tt / T, 0.0, 1.0)
-        s_dot = np.where(moving, 1.0 / T, 0.0)
-        xy = _bezier(self.control_points, s)
-        d1 = _bezier(self._Q1, s)
-        d2 = _bezier(self._Q2, s)
-        speed2 = np.sum(d1 * d1, axis=-1)
-        speed = np.sqrt(speed2)
-        cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
-        kappa = cross / (speed2 * speed)
-        v_R = speed * s_dot
-        return ReferenceSample(
-            t=np.broadcast_to(tt, s.shape).copy(),
-            s=s,
-            x_R=xy[..., 0],
-            y_R=xy[..., 1],
-            theta_R=self._heading(s, d1),
-            v_R=v_R,
-            omega_R=kappa * v_R,
-            kappa=kappa,
-        )
+        law = constant_rate(tt, self.durations)
+        return self._batch.sample(np.broadcast_to(tt, law.s.shape).copy(), law)
 
     def envelope(self, t=None, *, n: int = 801) -> Envelope:
         """Pointwise min and max of ``v_R(t)`` and ``omega_R(t)`` over the family.
@@ -641,25 +613,10 @@ class ReferenceFamily:
         Dense grid in ``s`` (``2049`` points), then golden-section refinement of the best
         ``3`` grid candidates of each path (about 1e-12 in ``s``).
         """
-        T = self.durations[:, None]
-
-        def v(s):
-            d1 = _bezier(self._Q1, s, per_path=True)
-            return np.sqrt(np.sum(d1 * d1, axis=-1)) / T
-
-        def w(s):
-            d1 = _bezier(self._Q1, s, per_path=True)
-            d2 = _bezier(self._Q2, s, per_path=True)
-            cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
-            return cross / np.sum(d1 * d1, axis=-1) / T
-
-        out = {}
-        for key, f in (("v_R", v), ("omega_R", w)):
-            for kind, sign in (("min", 1.0), ("max", -1.0)):
-                s_best, f_best = _batched_extreme(f, self.n_paths, sign)
-                out[f"{key}_{kind}"] = f_best
-                out[f"s_{key}_{kind}"] = s_best
-        return PathExtremes(**out)
+        ext = self._batch.rate_extremes(
+            self.durations, grid=_EXTREME_GRID, candidates=_N_CANDIDATES
+        )
+        return PathExtremes(**ext)
 
     def premise_ranges(self, *, box=ERROR_BOX, extremes: PathExtremes | None = None):
         """Per-path ranges of the premises ``omega_R`` and ``v_R sinc(e_theta)``.
@@ -677,33 +634,18 @@ class ReferenceFamily:
         """
         box = check_box(box)
         ext = self.extremes() if extremes is None else extremes
-        s_lo = float(sinc(box[2]))
-        corners = np.stack(
-            [ext.v_R_min * s_lo, ext.v_R_min, ext.v_R_max * s_lo, ext.v_R_max], axis=-1
-        )
-        low = np.stack([ext.omega_R_min, corners.min(axis=-1)], axis=-1)
-        high = np.stack([ext.omega_R_max, corners.max(axis=-1)], axis=-1)
-        low, high = _pad(low, high)
+        z2_low, z2_high = z2_range(ext.v_R_min, ext.v_R_max, box=box)
+        low = np.stack([ext.omega_R_min, z2_low], axis=-1)
+        high = np.stack([ext.omega_R_max, z2_high], axis=-1)
+        low, high = pad_range(low, high)
         return PremiseRanges(names=PREMISE_NAMES[:2], low=low, high=high, box=box)
 
     # -- private ---------------------------------------------------------------------------
-    def _heading(self, s, d1):
-        raw = np.arctan2(d1[..., 1], d1[..., 0])
-        j = np.rint(s * (_THETA_TABLE - 1)).astype(int)
-        ref = np.take_along_axis(self._theta_table, j.reshape(-1, self.n_paths), axis=0).reshape(
-            j.shape
-        )
-        return raw + 2.0 * np.pi * np.rint((ref - raw) / (2.0 * np.pi))
-
     def _check_regular(self) -> None:
-        s = np.linspace(0.0, 1.0, _EXTREME_GRID)
-        d1 = _bezier(self._Q1, np.broadcast_to(s[:, None], (s.size, self.n_paths)))
-        speed = np.sqrt(np.sum(d1 * d1, axis=-1))  # (S, N)
-        scale = np.sqrt(np.sum(self._Q1**2, axis=-1)).max(axis=-1)  # (N,)
-        bad = speed.min(axis=0) <= _CUSP_RTOL * scale
-        if bad.any():
-            k = int(np.argmax(bad))
-            sk = float(s[np.argmin(speed[:, k])])
+        slow = self._batch.slowest()
+        if slow.cusp.any():
+            k = int(np.argmax(slow.cusp))
+            sk = float(slow.s[k])
             vals = ", ".join(f"{n}={v:.6g}" for n, v in zip(PARAMETERS, self.parameters[k]))
             raise PathError(
                 f"family {self.label!r}: path {k} ({vals}) has B'(s) = 0 near s={sk:.4g} (a "
@@ -717,82 +659,10 @@ class ReferenceFamily:
 # --------------------------------------------------------------------------------------------
 
 
-def _bezier(P: np.ndarray, s: np.ndarray, *, per_path: bool = False) -> np.ndarray:
-    """Bezier curves ``P (N, k + 1, 2)`` at ``s``, in Bernstein form.
-
-    ``s`` has shape ``(..., N)`` (the path on the last axis, the default) or, with
-    ``per_path``, shape ``(N, C)`` (the path on the first axis).  Returns ``s.shape + (2,)``.
-    The sum runs over the ``k + 1 <= 4`` control points, so every product is elementwise on
-    the full batch (several times faster than an einsum over a basis array).
-    """
-    k = P.shape[1] - 1
-    u = 1.0 - s
-    x = np.zeros(s.shape)
-    y = np.zeros(s.shape)
-    for j in range(k + 1):
-        b = math.comb(k, j) * s**j * u ** (k - j)
-        px, py = P[:, j, 0], P[:, j, 1]
-        if per_path:
-            px, py = px[:, None], py[:, None]
-        x += b * px
-        y += b * py
-    return np.stack([x, y], axis=-1)
-
-
-def _batched_extreme(f, n_paths: int, sign: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per-path global minimum of ``sign * f`` on ``[0, 1]``; returns ``(s, f(s))``."""
-    grid = np.linspace(0.0, 1.0, _EXTREME_GRID)
-    values = sign * f(np.broadcast_to(grid, (n_paths, grid.size)))  # (N, G)
-    G = grid.size
-    # candidate grid indices: the best few local minima (ends included)
-    padded = np.concatenate(
-        [np.full((n_paths, 1), np.inf), values, np.full((n_paths, 1), np.inf)], 1
-    )
-    is_min = (values <= padded[:, :-2]) & (values <= padded[:, 2:])
-    masked = np.where(is_min, values, np.inf)
-    cand = np.argsort(masked, axis=1)[:, :_N_CANDIDATES]  # (N, C)
-    lo = grid[np.clip(cand - 1, 0, G - 1)]
-    hi = grid[np.clip(cand + 1, 0, G - 1)]
-    ratio = (math.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(_GOLDEN_ITERATIONS):
-        c = hi - ratio * (hi - lo)
-        d = lo + ratio * (hi - lo)
-        left = sign * f(c) < sign * f(d)
-        hi = np.where(left, d, hi)
-        lo = np.where(left, lo, c)
-    s_ref = 0.5 * (lo + hi)
-    f_ref = sign * f(s_ref)
-    # never worse than the grid (the ends of [0, 1] are grid points)
-    s_all = np.concatenate([s_ref, grid[cand]], axis=1)
-    f_all = np.concatenate([f_ref, np.take_along_axis(values, cand, axis=1)], axis=1)
-    k = np.argmin(f_all, axis=1)
-    rows = np.arange(n_paths)
-    return s_all[rows, k], sign * f_all[rows, k]
-
-
 def _signal_at(p: np.ndarray, s: float, which: str) -> float:
     """``v_R`` or ``omega_R`` of one parameter row at curve parameter ``s``."""
-    P = control_points_from_parameters(p)
-    Q1 = 3.0 * np.diff(P, axis=0)
-    Q2 = 2.0 * np.diff(Q1, axis=0)
-    s = float(np.clip(s, 0.0, 1.0))
-    b2 = np.array([(1 - s) ** 2, 2 * s * (1 - s), s**2])
-    d1 = b2 @ Q1
-    d2 = np.array([1 - s, s]) @ Q2
-    sp2 = float(d1 @ d1)
-    T = p[_INDEX["duration"]]
-    if which == "v":
-        return math.sqrt(sp2) / T
-    if sp2 == 0.0:
-        return math.nan
-    return float(d1[0] * d2[1] - d1[1] * d2[0]) / sp2 / T
-
-
-def _pad(low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    scale = np.maximum(1.0, np.maximum(np.abs(low), np.abs(high)))
-    thin = high - low < _DEGENERATE_PAD * scale
-    mid = 0.5 * (low + high)
-    return (
-        np.where(thin, mid - _DEGENERATE_PAD * scale, low),
-        np.where(thin, mid + _DEGENERATE_PAD * scale, high),
-    )
+    batch = CurveBatch(control_points_from_parameters(p)[None])
+    s = np.array([np.clip(s, 0.0, 1.0)])
+    with np.errstate(divide="ignore", invalid="ignore"):  # a cusp: nan, never kept
+        v_R, omega_R = batch.rates(s, np.array([p[_INDEX["duration"]]]))
+    return float(v_R[0] if which == "v" else omega_R[0])

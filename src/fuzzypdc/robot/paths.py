@@ -38,6 +38,7 @@ from fuzzypdc.errors import InvalidInputError, PathError
 __all__ = [
     "BezierCurve",
     "CurveBatch",
+    "Slowest",
     "hodograph",
     "constant_rate",
     "EndPoses",
@@ -323,13 +324,13 @@ class BezierCurve:
         PathError
             Naming the parameter ``s`` of the cusp and the control points to move.
         """
-        s_min, speed, scale = (float(x[0]) for x in self._batch.slowest())
+        s_min, speed, scale, cusp = (x[0] for x in self._batch.slowest())
         if scale == 0.0:
             raise PathError(
                 "control_points: all control points coincide, so the path is a single point; "
                 "give distinct control points"
             )
-        if speed <= _CUSP_RTOL * scale:
+        if cusp:
             raise PathError(
                 f"control_points: B'(s) = 0 at s={s_min:.6g} (|B'| = {speed:.3g} m against a "
                 f"hodograph size of {scale:.3g} m), so the heading theta_R is undefined there "
@@ -995,11 +996,15 @@ class CurveBatch:
                 out[f"{key}_{kind}"], out[f"s_{key}_{kind}"] = f, s
         return out
 
-    def slowest(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Where each curve is slowest: ``(s, |B'(s)|, hodograph size)``, each shape (N,).
+    def slowest(self) -> Slowest:
+        """Where each curve is slowest and whether it has a cusp there (``B'(s) = 0``).
 
-        ``|B'|^2`` is minimised as in `rate_extremes`; the hodograph size is the largest
-        ``|k (P_{i+1} - P_i)|``. A speed below ``_CUSP_RTOL`` times the size is a cusp.
+        ``|B'|^2`` is minimised as in `rate_extremes`; a speed below ``1e-6`` times the size of
+        the hodograph (its largest control point) counts as zero.
+
+        Returns
+        -------
+        Slowest
         """
 
         def speed2(s):
@@ -1008,7 +1013,29 @@ class CurveBatch:
 
         s, f = _batched_extreme(speed2, self.n_paths, 1.0, _SEARCH_GRID, _MAX_REFINE)
         scale = np.max(np.hypot(*np.moveaxis(self._hodographs[0], -1, 0)), axis=-1)
-        return s, np.sqrt(np.maximum(f, 0.0)), scale
+        speed = np.sqrt(np.maximum(f, 0.0))
+        return Slowest(s, speed, scale, speed <= _CUSP_RTOL * scale)
+
+
+class Slowest(NamedTuple):
+    """Slowest point of each curve of a `CurveBatch`, each field of shape (N,).
+
+    Attributes
+    ----------
+    s : ndarray  [-]
+        Curve parameter of the smallest ``|B'(s)|``.
+    speed : ndarray  [m]
+        That ``|B'(s)|``.
+    scale : ndarray  [m]
+        Size of the hodograph, its largest ``|k (P_{i+1} - P_i)|``.
+    cusp : ndarray of bool
+        ``speed <= 1e-6 scale``: the heading is undefined there.
+    """
+
+    s: np.ndarray
+    speed: np.ndarray
+    scale: np.ndarray
+    cusp: np.ndarray
 
 
 def hodograph(control_points: np.ndarray, order: int = 1) -> np.ndarray:

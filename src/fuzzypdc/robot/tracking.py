@@ -36,6 +36,8 @@ __all__ = [
     "check_box",
     "premise_bounds",
     "premises_from_ranges",
+    "z2_range",
+    "pad_range",
     "premises",
     "robot_ts_model",
     "robot_ts_model_from_premises",
@@ -137,14 +139,63 @@ def premises_from_ranges(*, v_R, omega_R, box=ERROR_BOX) -> tuple[PremiseVariabl
             raise InvalidInputError(
                 f"{name}: expected a finite range (min, max) with min <= max but found ({lo}, {hi})"
             )
-    s_lo = float(sinc(box[2]))
-    corners = [v_lo * s_lo, v_lo, v_hi * s_lo, v_hi]
-    z2 = (min(corners), max(corners))
+    w = pad_range(w_lo, w_hi)
+    z2 = pad_range(*z2_range(v_lo, v_hi, box=box))
     return (
-        PremiseVariable(PREMISE_NAMES[0], *_pad(w_lo, w_hi)),
-        PremiseVariable(PREMISE_NAMES[1], *_pad(*z2)),
+        PremiseVariable(PREMISE_NAMES[0], float(w[0]), float(w[1])),
+        PremiseVariable(PREMISE_NAMES[1], float(z2[0]), float(z2[1])),
         PremiseVariable(PREMISE_NAMES[2], -box[1], box[1]),
         PremiseVariable(PREMISE_NAMES[3], -box[0], box[0]),
+    )
+
+
+def z2_range(v_R_min, v_R_max, *, box=ERROR_BOX) -> tuple[np.ndarray, np.ndarray]:
+    """Range of ``z_2 = v_R sinc(e_theta)`` over ``v_R`` in a range and ``e_theta`` in the box.
+
+    ``sinc(e_theta)`` runs over ``[sinc(b_theta), 1]`` for ``|e_theta| <= b_theta <= pi``, and
+    ``z_2`` is bilinear in ``(v_R, sinc)``, so its bounds are at the four corners
+    ``v_R_min sinc(b_theta), v_R_min, v_R_max sinc(b_theta), v_R_max`` (SPEC section 5); for a
+    forward path that is ``[v_R_min sinc(b_theta), v_R_max]``.
+
+    Parameters
+    ----------
+    v_R_min, v_R_max : float or array_like, shape (N,)  [m/s]
+        One path's range or one per path.
+    box : sequence of 3 floats  [m, m, rad]
+        Error box; only ``b_theta`` enters.
+
+    Returns
+    -------
+    low, high : ndarray, shape of the inputs  [m/s]
+    """
+    s_lo = float(sinc(check_box(box)[2]))
+    v_lo, v_hi = np.asarray(v_R_min, dtype=float), np.asarray(v_R_max, dtype=float)
+    corners = np.stack([v_lo * s_lo, v_lo, v_hi * s_lo, v_hi], axis=-1)
+    return corners.min(axis=-1), corners.max(axis=-1)
+
+
+def pad_range(low, high) -> tuple[np.ndarray, np.ndarray]:
+    """Widen a degenerate premise range so that its two sector sets stay defined.
+
+    A range narrower than ``1e-6 max(1, |low|, |high|)`` (a straight path has ``omega_R = 0``
+    everywhere) becomes that wide about its middle; wider ranges are returned unchanged. The
+    sector model is exact on the widened range as well.
+
+    Parameters
+    ----------
+    low, high : float or array_like, same shape
+
+    Returns
+    -------
+    low, high : ndarray, the broadcast shape of the inputs
+    """
+    low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+    scale = np.maximum(1.0, np.maximum(np.abs(low), np.abs(high)))
+    thin = high - low < _DEGENERATE_PAD * scale
+    mid = 0.5 * (low + high)
+    return (
+        np.where(thin, mid - _DEGENERATE_PAD * scale, low),
+        np.where(thin, mid + _DEGENERATE_PAD * scale, high),
     )
 
 
@@ -658,14 +709,6 @@ def _vertex_table(model: TSModel, kept, dropped) -> np.ndarray:
     table = np.empty((2 ** len(kept), 2 ** len(dropped)), dtype=int)
     table[k, l] = np.arange(model.n_rules)
     return table
-
-
-def _pad(lo: float, hi: float) -> tuple[float, float]:
-    scale = max(1.0, abs(lo), abs(hi))
-    if hi - lo < _DEGENERATE_PAD * scale:
-        mid = 0.5 * (lo + hi)
-        return mid - _DEGENERATE_PAD * scale, mid + _DEGENERATE_PAD * scale
-    return lo, hi
 
 
 # ------------------------------------------------------------------ interval type-2 model
