@@ -48,6 +48,7 @@ from fuzzypdc.robot.paths import (
     ReferenceSample,
     constant_rate,
     paper_path,
+    sample_times,
 )
 from fuzzypdc.robot.tracking import ERROR_BOX, PREMISE_NAMES, check_box, pad_range, z2_range
 
@@ -581,11 +582,7 @@ class ReferenceFamily:
         ReferenceSample
             Fields of shape ``t.shape + (N,)``.
         """
-        try:
-            t = check_finite("t", as_array("t", t))
-        except InvalidInputError as exc:
-            raise PathError(str(exc)) from None
-        tt = t[..., None]
+        tt = sample_times(t)[..., None]
         law = constant_rate(tt, self.durations)
         return self._batch.sample(np.broadcast_to(tt, law.s.shape).copy(), law)
 

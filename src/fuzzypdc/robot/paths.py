@@ -41,6 +41,8 @@ __all__ = [
     "Slowest",
     "hodograph",
     "constant_rate",
+    "reference_sample",
+    "sample_times",
     "EndPoses",
     "TimeLaw",
     "TimeProfile",
@@ -96,6 +98,28 @@ class EndPoses(NamedTuple):
     d_f: float
 
 
+def _control_points(value, *, batch: bool = False) -> np.ndarray:
+    """A validated read-only copy of control points, ``(k + 1, 2)`` or ``(N, k + 1, 2)``.
+
+    (Defined before the classes: `PAPER_PATHS` builds curves at import.)
+    """
+    shape = (None, None, 2) if batch else (None, 2)
+    try:
+        P = as_array("control_points", value, ndim=len(shape))
+        check_finite("control_points", check_shape("control_points", P, shape))
+    except InvalidInputError as exc:
+        raise PathError(str(exc)) from None
+    if P.shape[0] < 1 or P.shape[-2] < 2:
+        expected = "(N, k + 1, 2) with N >= 1" if batch else "(k + 1, 2)"
+        raise PathError(
+            f"control_points: expected shape {expected} with degree k >= 1 but found "
+            f"{P.shape}; give at least two control points per curve"
+        )
+    P = P.copy()
+    P.flags.writeable = False
+    return P
+
+
 @dataclass(frozen=True, eq=False)
 class BezierCurve:
     """A planar Bezier curve of any degree ``k >= 1`` in Bernstein form.
@@ -125,20 +149,7 @@ class BezierCurve:
     control_points: np.ndarray
 
     def __post_init__(self) -> None:
-        try:
-            P = as_array("control_points", self.control_points, ndim=2)
-            check_shape("control_points", P, (None, 2))
-            check_finite("control_points", P)
-        except InvalidInputError as exc:
-            raise PathError(str(exc)) from None
-        if P.shape[0] < 2:
-            raise PathError(
-                f"control_points: expected shape (k + 1, 2) with degree k >= 1 but found "
-                f"{P.shape}; give at least two control points"
-            )
-        P = P.copy()
-        P.flags.writeable = False
-        object.__setattr__(self, "control_points", P)
+        object.__setattr__(self, "control_points", _control_points(self.control_points))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, BezierCurve):
@@ -716,6 +727,19 @@ class Reference:
         s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
         return self.curve._batch.heading(s[..., None])[..., 0]
 
+    def progress(self, t: float | np.ndarray) -> TimeLawSample:
+        """Curve parameter ``s(t)`` and its rates under the time law, shape ``t.shape``.
+
+        Parameters
+        ----------
+        t : float or array_like, any shape  [s]
+
+        Returns
+        -------
+        TimeLawSample
+        """
+        return self._profile.evaluate(sample_times(t))
+
     def sample(self, t: float | np.ndarray) -> ReferenceSample:
         """Reference signals at times ``t``.
 
@@ -730,10 +754,7 @@ class Reference:
         ReferenceSample
             Fields of shape ``t.shape``.
         """
-        try:
-            t = check_finite("t", as_array("t", t))
-        except InvalidInputError as exc:
-            raise PathError(str(exc)) from None
+        t = sample_times(t)
         law = self._profile.evaluate(t)
         one = self.curve._batch.sample(t[..., None], TimeLawSample(*(x[..., None] for x in law)))
         return ReferenceSample(**{f.name: getattr(one, f.name)[..., 0] for f in fields(one)})
@@ -862,19 +883,7 @@ class CurveBatch:
     _hodographs: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        try:
-            P = as_array("control_points", self.control_points, ndim=3)
-            check_shape("control_points", P, (None, None, 2))
-            check_finite("control_points", P)
-        except InvalidInputError as exc:
-            raise PathError(str(exc)) from None
-        if P.shape[0] < 1 or P.shape[1] < 2:
-            raise PathError(
-                f"control_points: expected shape (N, k + 1, 2) with N >= 1 and degree k >= 1 but "
-                f"found {P.shape}; give at least one curve of at least two control points"
-            )
-        P = P.copy()
-        P.flags.writeable = False
+        P = _control_points(self.control_points, batch=True)
         object.__setattr__(self, "control_points", P)
         object.__setattr__(self, "_hodographs", (hodograph(P, 1), hodograph(P, 2)))
 
@@ -922,9 +931,11 @@ class CurveBatch:
         that puts it nearest the table value at the closest table point.
         """
         d1 = self.derivative(s) if d1 is None else d1
+        return _unwrap_near(np.arctan2(d1[..., 1], d1[..., 0]), self._table_heading(s))
+
+    def _table_heading(self, s: np.ndarray) -> np.ndarray:
         j = np.rint(s * (_THETA_TABLE - 1)).astype(int).reshape(-1, self.n_paths)
-        near = np.take_along_axis(self.theta_table, j, axis=0).reshape(s.shape)
-        return _unwrap_near(np.arctan2(d1[..., 1], d1[..., 0]), near)
+        return np.take_along_axis(self.theta_table, j, axis=0).reshape(s.shape)
 
     def sample(self, t: np.ndarray, law: TimeLawSample) -> ReferenceSample:
         """Reference signals of SPEC section 2 at times ``t`` under the time law ``law``.
@@ -941,18 +952,15 @@ class CurveBatch:
             Fields of shape ``t.shape``.
         """
         s = law.s
-        xy = self.points(s)
-        d1, d2 = self.derivative(s, 1), self.derivative(s, 2)
-        v_R, omega_R, kappa = _rates(d1, d2, law.s_dot)
-        return ReferenceSample(
-            t=t,
-            s=s,
-            x_R=xy[..., 0],
-            y_R=xy[..., 1],
-            theta_R=self.heading(s, d1),
-            v_R=v_R,
-            omega_R=omega_R,
-            kappa=kappa,
+        d1 = self.derivative(s, 1)
+        return reference_sample(
+            t,
+            s,
+            self.points(s),
+            d1,
+            self.derivative(s, 2),
+            law.s_dot,
+            theta_near=self._table_heading(s),
         )
 
     def rates(self, s: np.ndarray, durations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -1036,6 +1044,49 @@ class Slowest(NamedTuple):
     speed: np.ndarray
     scale: np.ndarray
     cusp: np.ndarray
+
+
+def reference_sample(t, s, xy, d1, d2, s_dot, *, theta_near) -> ReferenceSample:
+    """Reference signals of SPEC section 2 from a path's point and derivatives.
+
+    ``theta_R = atan2(d1)`` unwrapped to the ``2 pi`` branch nearest ``theta_near``,
+    ``v_R = |d1| s_dot``, ``kappa = (d1 x d2) / |d1|^3``, ``omega_R = kappa v_R``. Bezier paths
+    (`CurveBatch.sample`) and analytic ones (`fuzzypdc.robot.references`) both end here.
+
+    Parameters
+    ----------
+    t, s : ndarray, any shape  [s], [-]
+        Times and the path parameter there (stored as given).
+    xy, d1, d2 : ndarray, shape t.shape + (2,)
+        Point [m] and first and second derivatives in the path parameter.
+    s_dot : ndarray, broadcasting with t
+        Rate of the path parameter [1/s]; 0 where the reference holds still.
+    theta_near : ndarray, shape t.shape  [rad]
+        An unwrapped heading close to the true one (a table value nearby).
+
+    Returns
+    -------
+    ReferenceSample
+    """
+    v_R, omega_R, kappa = _rates(d1, d2, s_dot)
+    return ReferenceSample(
+        t=t,
+        s=s,
+        x_R=xy[..., 0],
+        y_R=xy[..., 1],
+        theta_R=_unwrap_near(np.arctan2(d1[..., 1], d1[..., 0]), theta_near),
+        v_R=v_R,
+        omega_R=omega_R,
+        kappa=kappa,
+    )
+
+
+def sample_times(t) -> np.ndarray:
+    """Sample times as a finite float array, or `~fuzzypdc.errors.PathError` naming ``t``."""
+    try:
+        return check_finite("t", as_array("t", t))
+    except InvalidInputError as exc:
+        raise PathError(str(exc)) from None
 
 
 def hodograph(control_points: np.ndarray, order: int = 1) -> np.ndarray:

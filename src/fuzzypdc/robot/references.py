@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fuzzypdc._validation import as_array, check_finite, check_positive
-from fuzzypdc.errors import InvalidInputError, PathError
-from fuzzypdc.robot.paths import BezierCurve, ReferenceSample
+from fuzzypdc._validation import check_positive
+from fuzzypdc.errors import PathError
+from fuzzypdc.robot.paths import BezierCurve, ReferenceSample, reference_sample, sample_times
 
 __all__ = [
     "AnalyticReference",
@@ -80,31 +80,14 @@ class AnalyticReference(ABC):
         ReferenceSample
             Fields of shape ``t.shape``.
         """
-        try:
-            t = check_finite("t", as_array("t", t))
-        except InvalidInputError as exc:
-            raise PathError(str(exc)) from None
+        t = sample_times(t)
         T = float(self.duration)
         tc = np.clip(t, 0.0, T)
-        moving = (t >= 0.0) & (t <= T)
         p, d1, d2 = self._kinematics(tc)
-        speed = np.linalg.norm(d1, axis=-1)
-        kappa = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / speed**3
-        raw = np.arctan2(d1[..., 1], d1[..., 0])
-        table = self._theta_table()
+        # time is the path parameter here: s_dot = 1 while moving, 0 when holding an end pose
+        t_dot = np.where((t >= 0.0) & (t <= T), 1.0, 0.0)
         j = np.rint(tc / T * (_THETA_TABLE - 1)).astype(int)
-        theta = raw + 2.0 * np.pi * np.rint((table[j] - raw) / (2.0 * np.pi))
-        v_R = np.where(moving, speed, 0.0)
-        return ReferenceSample(
-            t=t,
-            s=tc / T,
-            x_R=p[..., 0],
-            y_R=p[..., 1],
-            theta_R=theta,
-            v_R=v_R,
-            omega_R=kappa * v_R,
-            kappa=kappa,
-        )
+        return reference_sample(t, tc / T, p, d1, d2, t_dot, theta_near=self._theta_table()[j])
 
     def summary(self) -> dict[str, float]:
         """Extremes of ``v_R`` and ``omega_R`` over ``[0, duration]`` (dense grid) and the length.

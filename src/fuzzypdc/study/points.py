@@ -31,7 +31,16 @@ from fuzzypdc.errors import InvalidInputError, SolverError
 from fuzzypdc.robot.controllers.classical import ClassicalController
 from fuzzypdc.robot.controllers.pdc import PDCController
 from fuzzypdc.robot.metrics import tracking_metrics
-from fuzzypdc.robot.paths import BezierCurve, Reference, ReferenceSample
+from fuzzypdc.robot.paths import (
+    BezierCurve,
+    CurveBatch,
+    FixedDuration,
+    Reference,
+    ReferenceSample,
+    TimeLawSample,
+    constant_rate,
+    sample_times,
+)
 from fuzzypdc.robot.simulation import DEFAULT_DT, simulate
 from fuzzypdc.robot.tracking import (
     check_box,
@@ -185,17 +194,11 @@ def family_ranges(x_range, y_range, *, n_samples: int = 5) -> FamilyRanges:
     ys = _samples(y_range, n_samples)
     points = np.array([(x, y) for x in xs for y in ys])
     refs = family_references(points)
-    s = np.linspace(0.0, 1.0, _GRID_SAMPLES)
-    v = np.empty((len(refs), s.size))
-    w = np.empty((len(refs), s.size))
-    for k, ref in enumerate(refs):
-        d1, d2 = ref.curve.derivative(s, 1), ref.curve.derivative(s, 2)
-        speed2 = np.sum(d1 * d1, axis=-1)
-        T = ref.duration  # FixedDuration: s = t / T, so v_R = |B'| / T, omega_R = cross/|B'|^2/T
-        v[k] = np.sqrt(speed2) / T
-        w[k] = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed2 / T
-    winners = {int(v.min(1).argmin()), int(v.max(1).argmax())}
-    winners |= {int(w.min(1).argmin()), int(w.max(1).argmax())}
+    s = np.broadcast_to(np.linspace(0.0, 1.0, _GRID_SAMPLES)[:, None], (_GRID_SAMPLES, len(refs)))
+    durations = np.array([ref.duration for ref in refs])  # FixedDuration: s = t / T
+    v, w = CurveBatch.of([ref.curve for ref in refs]).rates(s, durations)  # (S, N)
+    winners = {int(v.min(0).argmin()), int(v.max(0).argmax())}
+    winners |= {int(w.min(0).argmin()), int(w.max(0).argmax())}
     v_lo, v_hi, w_lo, w_hi = float(v.min()), float(v.max()), float(w.min()), float(w.max())
     for k in winners:
         summ = refs[k].summary()
@@ -213,10 +216,14 @@ def family_ranges(x_range, y_range, *, n_samples: int = 5) -> FamilyRanges:
 class PathBatch:
     """``N`` references simulated together: ``sample(t)`` has fields of shape ``t.shape + (N,)``.
 
+    The signals come from one `fuzzypdc.robot.paths.CurveBatch` of the ``N`` curves (the code
+    of `Reference.sample`, which is its ``N = 1`` case); curves of lower degree are raised to
+    the highest.
+
     Parameters
     ----------
     references : sequence of Reference
-        Paths of the same duration.
+        Paths of the same duration, any time laws.
     """
 
     def __init__(self, references: Sequence[Reference]) -> None:
@@ -229,10 +236,18 @@ class PathBatch:
                 f"references: expected one duration for the batch but found {sorted(durations)}"
             )
         self.duration = durations.pop()
+        self._batch = CurveBatch.of([r.curve for r in self.references])
 
     def sample(self, t) -> ReferenceSample:
         """Reference signals of every path at times ``t``, fields ``t.shape + (N,)``."""
-        return ReferenceSample.stack([r.sample(t) for r in self.references])
+        t = sample_times(t)
+        tt = np.broadcast_to(t[..., None], t.shape + (len(self.references),)).copy()
+        if all(isinstance(r.time_law, FixedDuration) for r in self.references):
+            law = constant_rate(tt, self.duration)
+        else:
+            laws = [r.progress(t) for r in self.references]
+            law = TimeLawSample(*(np.stack(x, axis=-1) for x in zip(*laws)))
+        return self._batch.sample(tt, law)
 
 
 # --------------------------------------------------------------------------------------------
