@@ -20,6 +20,7 @@ from fuzzypdc.robot.tracking import premise_bounds
 SIGNAL_TOL = 1e-11  # batched signals against one-path Reference, [m], [rad], [m/s], [rad/s]
 EXTREME_TOL = 1e-9  # per-path extremes against Reference.summary (refined to ~1e-12 in s)
 BOX = (0.2, 0.2, np.pi / 2)
+CLOSED_FORM_RTOL = 1e-12  # batched signals against the closed forms, relative to their size
 
 
 @pytest.fixture(scope="module")
@@ -167,3 +168,23 @@ def test_repeat_keeps_order(grid_family):
     assert fam.n_paths == 6
     np.testing.assert_array_equal(fam.parameters[0], fam.parameters[2])
     np.testing.assert_array_equal(fam.parameters[3], grid_family.parameters[2])
+
+
+def test_batched_signals_equal_the_closed_forms_at_random_paths():
+    # v_R = |B'(s)| / T and omega_R = (x'y'' - y'x'') / (|B'|^2 T), B' written out for a cubic
+    box = UncertaintySet(
+        {"x_i": (0.8, 1.1), "theta_i": (-2.0, -1.2), "d_f": (0.5, 2.0), "duration": (0.5, 2.0)}
+    )
+    fam = ReferenceFamily(box.random(12, seed=5))
+    T = fam.durations
+    t = np.random.default_rng(6).uniform(0.0, T.min(), size=50)  # every path still moving
+    ref = fam.sample(t)
+    P0, P1, P2, P3 = (fam.control_points[:, i] for i in range(4))
+    s = (t[:, None] / T)[..., None]
+    d1 = 3 * ((1 - s) ** 2 * (P1 - P0) + 2 * s * (1 - s) * (P2 - P1) + s**2 * (P3 - P2))
+    d2 = 6 * ((1 - s) * (P2 - 2 * P1 + P0) + s * (P3 - 2 * P2 + P1))
+    speed2 = np.sum(d1 * d1, axis=-1)
+    v = np.sqrt(speed2) / T
+    w = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / (speed2 * T)
+    np.testing.assert_allclose(ref.v_R, v, rtol=0, atol=CLOSED_FORM_RTOL * np.abs(v).max())
+    np.testing.assert_allclose(ref.omega_R, w, rtol=0, atol=CLOSED_FORM_RTOL * np.abs(w).max())

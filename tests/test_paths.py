@@ -12,10 +12,12 @@ from fuzzypdc.errors import PathError
 from fuzzypdc.robot.paths import (
     PAPER_PATHS,
     BezierCurve,
+    CurveBatch,
     FastestTimeLaw,
     FixedDuration,
     Reference,
     ReferenceSample,
+    constant_rate,
     paper_path,
 )
 
@@ -40,6 +42,9 @@ LIMIT_RTOL = 1e-9
 OMEGA_RTOL = 2e-3
 #: "Tight" means within 1 % of a limit.
 TIGHT = 0.99
+#: Batched against one-path signals and against the closed forms: rounding only, relative to
+#: the largest magnitude of the signal over the sample.
+BATCH_RTOL = 1e-12
 
 PATH_A = np.array([[0.4, 0.7], [0.4, -0.3], [1.5, 1.7], [1.5, 0.7]])
 #: A cubic with a loop: its heading turns by about 5.1 rad > pi.
@@ -426,3 +431,120 @@ def test_every_paper_path_is_regular_and_keeps_the_end_points():
     for curve in PAPER_PATHS.values():
         curve.check_regular()
         np.testing.assert_allclose(curve.control_points[[0, -1]], PATH_A[[0, -1]])
+
+
+# ------------------------------------------------------------------------------------------
+# The batched core: N paths at once, one path as N = 1, the closed forms
+# ------------------------------------------------------------------------------------------
+
+
+def _de_casteljau(P, s):
+    """Independent evaluation of one curve ``P (k + 1, 2)`` at ``s (M,)`` by de Casteljau."""
+    b = np.broadcast_to(P, (s.size,) + P.shape).copy()
+    u = s[:, None, None]
+    while b.shape[1] > 1:
+        b = (1.0 - u) * b[:, :-1] + u * b[:, 1:]
+    return b[:, 0]
+
+
+def _closed_forms(P, s, T):
+    """The old closed forms v_R = |B'| / T and omega_R = (x'y'' - y'x'') / (|B'|^2 T)."""
+    k = P.shape[0] - 1
+    d1 = _de_casteljau(k * np.diff(P, axis=0), s)
+    d2 = _de_casteljau(k * (k - 1) * np.diff(P, n=2, axis=0), s) if k > 1 else 0.0 * d1
+    speed2 = d1[:, 0] ** 2 + d1[:, 1] ** 2
+    return np.sqrt(speed2) / T, (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / (speed2 * T)
+
+
+def _assert_close(actual, expected, what):
+    scale = np.max(np.abs(expected))
+    np.testing.assert_allclose(actual, expected, rtol=0, atol=BATCH_RTOL * scale, err_msg=what)
+
+
+def _random_regular_curves(rng, degree, n):
+    curves = []
+    while len(curves) < n:
+        curve = _random_curve(rng, degree)
+        try:
+            curve.check_regular()
+        except PathError:
+            continue
+        curves.append(curve)
+    return curves
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 5])
+def test_batched_signals_equal_one_path_and_the_closed_forms(degree):
+    rng = np.random.default_rng(300 + degree)
+    curves = _random_regular_curves(rng, degree, 6)
+    T = rng.uniform(0.5, 3.0, size=6)
+    batch = CurveBatch([c.control_points for c in curves])
+    # random times per path, some before the start and after the end (the pose is held)
+    t = rng.uniform(-0.2, 1.2, size=(40, 6)) * T
+    law_s = np.clip(t / T, 0.0, 1.0)
+    moving = (t >= 0.0) & (t <= T)
+    many = batch.sample(t, constant_rate(t, T))
+    rates_v, rates_w = batch.rates(law_s, T)
+    for k, curve in enumerate(curves):
+        one = Reference(curve, FixedDuration(float(T[k]))).sample(t[:, k])
+        for name in ("s", "x_R", "y_R", "theta_R", "v_R", "omega_R", "kappa"):
+            _assert_close(getattr(many, name)[:, k], getattr(one, name), f"{name} path {k}")
+        v, w = _closed_forms(curve.control_points, law_s[:, k], T[k])
+        _assert_close(one.v_R, np.where(moving[:, k], v, 0.0), f"v_R closed form, path {k}")
+        _assert_close(one.omega_R, np.where(moving[:, k], w, 0.0), f"omega_R closed form {k}")
+        np.testing.assert_allclose(one.x_R, _de_casteljau(curve.control_points, one.s)[:, 0])
+        # the rates of the batch at s are the same closed forms
+        _assert_close(rates_v[:, k], v, f"rates v_R path {k}")
+        _assert_close(rates_w[:, k], w, f"rates omega_R path {k}")
+
+
+@pytest.mark.parametrize("degree", [2, 4])
+def test_batched_derivatives_match_central_differences(degree):
+    rng = np.random.default_rng(400 + degree)
+    batch = CurveBatch(rng.uniform(-2.0, 2.0, size=(5, degree + 1, 2)))
+    s = rng.uniform(0.01, 0.99, size=(30, 5))
+    fd1 = (batch.points(s + FD_STEP) - batch.points(s - FD_STEP)) / (2 * FD_STEP)
+    fd2 = (batch.derivative(s + FD_STEP) - batch.derivative(s - FD_STEP)) / (2 * FD_STEP)
+    scale = np.abs(batch.control_points).max() * degree**2
+    np.testing.assert_allclose(batch.derivative(s, 1), fd1, atol=FD_RTOL * scale)
+    np.testing.assert_allclose(batch.derivative(s, 2), fd2, atol=FD_RTOL * scale)
+    assert np.all(batch.derivative(s, degree + 1) == 0.0)
+
+
+def test_batch_of_mixed_degrees_is_raised_to_the_highest_without_changing_the_curves():
+    rng = np.random.default_rng(5)
+    curves = [_random_curve(rng, d) for d in (1, 3, 5)]
+    batch = CurveBatch.of(curves)
+    assert batch.degree == 5 and batch.n_paths == 3
+    s = np.linspace(0.0, 1.0, 21)
+    for k, curve in enumerate(curves):
+        column = np.broadcast_to(s[:, None], (21, 3))
+        np.testing.assert_allclose(batch.points(column)[:, k], curve.evaluate(s), atol=1e-13)
+        np.testing.assert_allclose(
+            batch.derivative(column, 2)[:, k], curve.derivative(s, 2), atol=1e-12
+        )
+
+
+def test_batched_extremes_and_cusps_equal_one_path_each():
+    rng = np.random.default_rng(9)
+    curves = _random_regular_curves(rng, 3, 4) + [BezierCurve(_SYMMETRIC_CUSP)]
+    T = np.array([0.7, 1.0, 1.5, 2.0, 1.0])
+    batch = CurveBatch.of(curves)
+    slow = batch.slowest()
+    np.testing.assert_array_equal(slow.cusp, [False, False, False, False, True])
+    assert slow.s[-1] == pytest.approx(0.5, abs=1e-6)
+    ext = CurveBatch.of(curves[:4]).rate_extremes(T[:4])
+    for k, curve in enumerate(curves[:4]):
+        summary = Reference(curve, FixedDuration(float(T[k]))).summary()
+        for key in ("v_R_min", "v_R_max", "omega_R_min", "omega_R_max"):
+            assert ext[key][k] == pytest.approx(summary[key], rel=BATCH_RTOL, abs=1e-300)
+        # the extreme is attained where it says, by the closed forms
+        v, w = _closed_forms(curve.control_points, np.array([ext["s_v_R_max"][k]]), T[k])
+        assert v[0] == pytest.approx(ext["v_R_max"][k], rel=BATCH_RTOL)
+
+
+def test_batch_refuses_bad_control_points():
+    with pytest.raises(PathError, match=r"expected shape \(N, k \+ 1, 2\)"):
+        CurveBatch(np.zeros((2, 1, 2)))
+    with pytest.raises(PathError, match="finite"):
+        CurveBatch([[[0.0, 0.0], [np.nan, 1.0]]])

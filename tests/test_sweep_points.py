@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.robot.paths import paper_path
+from fuzzypdc.robot.paths import (
+    BezierCurve,
+    FastestTimeLaw,
+    FixedDuration,
+    Reference,
+    ReferenceSample,
+    paper_path,
+)
 from fuzzypdc.robot.tracking import premises_from_ranges, robot_ts_model_from_premises
 from fuzzypdc.study import points as sweep_points
 from fuzzypdc.study.sweep import SweepSpec, _run_point, resolve_point, run_sweep
@@ -73,6 +80,35 @@ def test_family_bounds_contain_every_sample_path_and_path_through_centre():
     a = paper_path("a").control_points
     (moved,) = sweep_points.family_references([a[0]])
     np.testing.assert_allclose(moved.curve.control_points, a)
+
+
+def _stacked(refs, t):
+    return ReferenceSample.stack([r.sample(t) for r in refs])
+
+
+def test_path_batch_equals_one_path_references():
+    # the family's cubics, plus references of other degrees and a non-constant time law
+    refs = sweep_points.family_references([(0.8, 0.6), (1.1, 0.8), (0.95, 0.7)])
+    t = np.linspace(-0.1, 1.2, 157)
+    cases = [refs]
+    quadratic = BezierCurve([[0.0, 0.0], [1.0, 1.5], [2.0, 0.0]])
+    quintic = BezierCurve([[0.0, 0.0], [0.5, 1.0], [1.0, -0.5], [1.5, 1.0], [2.0, 0.2], [3, 0]])
+    cases.append([refs[0], Reference(quadratic), Reference(quintic, FixedDuration(1.0))])
+    fast = Reference(paper_path("a"), FastestTimeLaw(v_max=2.0, omega_max=8.0, a_max=4.0))
+    slow = Reference(paper_path("d"), FixedDuration(fast.duration))
+    cases.append([fast, slow])
+    for case in cases:
+        batch = sweep_points.PathBatch(case)
+        tt = t * batch.duration
+        many, one = batch.sample(tt), _stacked(case, tt)
+        assert many.shape == (t.size, len(case))
+        for name in ("t", "s", "x_R", "y_R", "theta_R", "v_R", "omega_R", "kappa"):
+            want = getattr(one, name)
+            np.testing.assert_allclose(
+                getattr(many, name), want, rtol=0, atol=BOUND_RTOL * max(1.0, np.abs(want).max())
+            )
+    with pytest.raises(InvalidInputError, match="one duration"):
+        sweep_points.PathBatch([refs[0], slow])
 
 
 def test_design_absurd_decay_rate_is_infeasible_data_not_error():

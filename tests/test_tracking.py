@@ -11,10 +11,12 @@ from fuzzypdc.robot.paths import Reference, paper_path
 from fuzzypdc.robot.tracking import (
     ERROR_BOX,
     PREMISE_NAMES,
+    pad_range,
     premise_bounds,
     premises,
     premises_from_ranges,
     robot_ts_model,
+    z2_range,
 )
 
 EXACT_TOL = 1e-12
@@ -67,6 +69,36 @@ def test_reverse_and_straight_ranges():
     s = robot.sinc(np.pi / 2)
     assert z[1].low == -2.0 and z[1].high == pytest.approx(-1.0 * s)
     assert z[0].low < 0 < z[0].high  # a degenerate omega_R range is widened, not refused
+
+
+def test_z2_corner_rule_is_vectorised_and_spans_the_four_corners():
+    rng = np.random.default_rng(2)
+    v = np.sort(rng.uniform(-2.0, 2.0, size=(30, 2)), axis=1)  # forward, reverse and mixed
+    box = (0.2, 0.2, 1.1)
+    low, high = z2_range(v[:, 0], v[:, 1], box=box)
+    # brute force over v_R in [v_lo, v_hi] and e_theta in [-b, b]
+    vv = np.linspace(0.0, 1.0, 41)[:, None]
+    th = np.linspace(-box[2], box[2], 81)[None, :]
+    for k, (lo, hi) in enumerate(v):
+        z2 = (lo + (hi - lo) * vv) * robot.sinc(th)
+        assert low[k] == pytest.approx(z2.min(), abs=EXACT_TOL)
+        assert high[k] == pytest.approx(z2.max(), abs=EXACT_TOL)
+        one = z2_range(float(lo), float(hi), box=box)
+        assert (float(one[0]), float(one[1])) == (low[k], high[k])
+    # a forward path: [v_min sinc(b_theta), v_max]
+    lo, hi = z2_range(0.5, 2.0, box=box)
+    assert lo == pytest.approx(0.5 * robot.sinc(1.1), rel=EXACT_TOL) and hi == 2.0
+
+
+def test_pad_range_widens_only_degenerate_ranges():
+    low = np.array([0.0, -3.0, 1.0, 5.0])
+    high = np.array([0.0, -3.0, 2.0, 5.0 + 1e-9])
+    lo, hi = pad_range(low, high)
+    scale = np.maximum(1.0, np.abs(low))
+    np.testing.assert_allclose(hi - lo, [2e-6, 2e-6 * 3, 1.0, 2e-6 * 5], rtol=1e-9)
+    np.testing.assert_allclose(0.5 * (lo + hi), 0.5 * (low + high), atol=1e-15 * scale.max())
+    assert (lo[2], hi[2]) == (1.0, 2.0)  # a real range is returned unchanged
+    assert tuple(map(float, pad_range(0.0, 0.0))) == (lo[0], hi[0])
 
 
 def test_rule_order_robot(model_a):
