@@ -994,14 +994,24 @@ class CurveBatch:
             ``v_R_min, v_R_max, omega_R_min, omega_R_max`` and ``s_v_R_min, ...`` (the ``s`` of
             each), each of shape (N,).
         """
-        T = np.asarray(durations, dtype=float)
+        s_dot = 1.0 / np.asarray(durations, dtype=float)
+
+        def v_R(s):  # needs no B'': the product of _rates, half the work
+            return _speed(self.derivative(s)) * s_dot
+
+        def omega_R(s):
+            return _rates(self.derivative(s, 1), self.derivative(s, 2), s_dot)[1]
+
+        s_grid = np.linspace(0.0, 1.0, grid)
+        on_grid = self.rates(np.broadcast_to(s_grid[:, None], (grid, self.n_paths)), 1 / s_dot)
         out = {}
-        for j, key in enumerate(("v_R", "omega_R")):
-            for kind, sign in (("min", 1.0), ("max", -1.0)):
-                s, f = _batched_extreme(
-                    lambda s, j=j: self.rates(s, T)[j], self.n_paths, sign, grid, candidates
-                )
-                out[f"{key}_{kind}"], out[f"s_{key}_{kind}"] = f, s
+        for key, f, values in (("v_R", v_R, on_grid[0]), ("omega_R", omega_R, on_grid[1])):
+            # the minimum and the maximum are refined in the same calls of f
+            s, value = _batched_extreme(
+                f, s_grid, np.stack([values, values]), (1.0, -1.0), candidates
+            )
+            for i, kind in enumerate(("min", "max")):
+                out[f"{key}_{kind}"], out[f"s_{key}_{kind}"] = value[i], s[i]
         return out
 
     def slowest(self) -> Slowest:
@@ -1019,7 +1029,9 @@ class CurveBatch:
             d1 = self.derivative(s)
             return np.sum(d1 * d1, axis=-1)
 
-        s, f = _batched_extreme(speed2, self.n_paths, 1.0, _SEARCH_GRID, _MAX_REFINE)
+        s_grid = np.linspace(0.0, 1.0, _SEARCH_GRID)
+        values = speed2(np.broadcast_to(s_grid[:, None], (_SEARCH_GRID, self.n_paths)))
+        (s,), (f,) = _batched_extreme(speed2, s_grid, values[None], (1.0,), _MAX_REFINE)
         scale = np.max(np.hypot(*np.moveaxis(self._hodographs[0], -1, 0)), axis=-1)
         speed = np.sqrt(np.maximum(f, 0.0))
         return Slowest(s, speed, scale, speed <= _CUSP_RTOL * scale)
@@ -1174,11 +1186,14 @@ def _rates(
     d1: np.ndarray, d2: np.ndarray, s_dot: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``v_R = |B'| s_dot``, ``omega_R = kappa v_R`` and ``kappa`` from ``B'``, ``B''`` (SPEC 2)."""
-    speed2 = np.sum(d1 * d1, axis=-1)
-    speed = np.sqrt(speed2)
-    kappa = _cross(d1, d2) / (speed2 * speed)
+    speed = _speed(d1)
+    kappa = _cross(d1, d2) / speed**3
     v_R = speed * s_dot
     return v_R, kappa * v_R, kappa
+
+
+def _speed(d1: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.sum(d1 * d1, axis=-1))
 
 
 def _unwrap_near(raw: np.ndarray, near: np.ndarray) -> np.ndarray:
@@ -1187,31 +1202,55 @@ def _unwrap_near(raw: np.ndarray, near: np.ndarray) -> np.ndarray:
 
 
 def _batched_extreme(
-    f: Callable[[np.ndarray], np.ndarray], n_paths: int, sign: float, grid: int, candidates: int
+    f: Callable[[np.ndarray], np.ndarray],
+    s_grid: np.ndarray,
+    on_grid: np.ndarray,
+    signs: Sequence[float],
+    candidates: int,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-path global minimum of ``sign * f`` over ``s in [0, 1]``; returns ``(s, f(s))``.
+    """Per-path global minima of ``sign * f`` over ``s in [0, 1]`` for ``Q`` quantities at once.
 
-    ``f`` maps ``s (..., N)`` to values of the same shape. The best ``candidates`` local minima
-    of a grid (the ends included) are refined by golden-section search within their two grid
-    cells; the answer is never worse than the grid.
+    Parameters
+    ----------
+    f : callable
+        Maps ``s`` of shape ``(Q, M, N)`` to the ``Q`` quantities there, same shape (row ``q``
+        of ``s`` is only used for quantity ``q``).
+    s_grid : ndarray, shape (G,)
+    on_grid : ndarray, shape (Q, G, N)
+        ``f`` on the grid.
+    signs : sequence of Q floats
+        ``+1`` to minimise quantity ``q``, ``-1`` to maximise it.
+    candidates : int
+        At most this many grid minima (the ends included) per path and quantity are refined by
+        golden-section search within their two grid cells.
+
+    Returns
+    -------
+    s, value : ndarray, shape (Q, N)
+        Never worse than the grid.
     """
-    s_grid = np.linspace(0.0, 1.0, grid)
-    values = sign * f(np.broadcast_to(s_grid[:, None], (grid, n_paths)))  # (G, N)
-    edge = np.full((1, n_paths), np.inf)
-    padded = np.concatenate([edge, values, edge], axis=0)
-    is_min = (values <= padded[:-2]) & (values <= padded[2:])
-    cand = np.argsort(np.where(is_min, values, np.inf), axis=0)[:candidates]  # (C, N)
+    sign = np.asarray(signs, dtype=float)[:, None, None]
+    n_q, grid, n_paths = on_grid.shape
+    values = sign * on_grid
+    edge = np.full((n_q, 1, n_paths), np.inf)
+    padded = np.concatenate([edge, values, edge], axis=1)
+    is_min = (values <= padded[:, :-2]) & (values <= padded[:, 2:])
+    # no more candidates than the path with most grid minima has: one path is often one
+    candidates = max(1, min(candidates, int(is_min.sum(axis=1).max())))
+    cand = np.argsort(np.where(is_min, values, np.inf), axis=1)[:, :candidates]  # (Q, C, N)
     lo = s_grid[np.clip(cand - 1, 0, grid - 1)]
     hi = s_grid[np.clip(cand + 1, 0, grid - 1)]
     for _ in range(_GOLDEN_ITERATIONS):
         c = hi - _GOLDEN * (hi - lo)
         d = lo + _GOLDEN * (hi - lo)
-        left = sign * f(c) < sign * f(d)
+        f_c, f_d = np.split(sign * f(np.concatenate([c, d], axis=1)), 2, axis=1)
+        left = f_c < f_d
         hi = np.where(left, d, hi)
         lo = np.where(left, lo, c)
     s_ref = 0.5 * (lo + hi)
-    s_all = np.concatenate([s_ref, s_grid[cand]], axis=0)
-    f_all = np.concatenate([sign * f(s_ref), np.take_along_axis(values, cand, axis=0)], axis=0)
-    k = np.argmin(f_all, axis=0)
-    cols = np.arange(n_paths)
-    return s_all[k, cols], sign * f_all[k, cols]
+    s_all = np.concatenate([s_ref, s_grid[cand]], axis=1)
+    f_all = np.concatenate([sign * f(s_ref), np.take_along_axis(values, cand, axis=1)], axis=1)
+    k = np.argmin(f_all, axis=1)[:, None]
+    best_s = np.take_along_axis(s_all, k, axis=1)[:, 0]
+    best_f = np.take_along_axis(f_all, k, axis=1)[:, 0]
+    return best_s, sign[:, 0] * best_f
