@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from fuzzypdc.robot.design import DEFAULT_OBJECTIVE, design_type1, start_options_from_config
+from fuzzypdc.robot.design import DEFAULT_OBJECTIVE, design_type1
 from fuzzypdc.robot.paths import Reference, paper_path
 from fuzzypdc.robot.simulation import simulate
 from fuzzypdc.robot.tracking import ERROR_BOX
-from fuzzypdc.study.config import DEFAULT_CONFIG
+from fuzzypdc.study.config import DEFAULT_CONFIG, start_options
 from fuzzypdc.synthesis import certify
 from fuzzypdc.ts.analysis import box_excursion
 
@@ -26,7 +26,7 @@ def certified_for_start(reference):
         reference,
         e0=E0,
         name="type1-certified",
-        **start_options_from_config(DEFAULT_CONFIG["type1"]),
+        **start_options(DEFAULT_CONFIG["type1"]),
     )
 
 

@@ -1,4 +1,9 @@
-"""The ``fuzzypdc`` command: parse, call the library, write files, map errors to exit codes.
+"""The CLI layer: the ``fuzzypdc`` command parses, calls the library, writes files, and maps
+errors to exit codes.  One module per subcommand in `fuzzypdc.cli.commands` (``run``,
+``reference``, ``design``, ``compare``, ``sweep``, ``init``), each with ``add_parser`` and ``run``.
+
+Building the parser (``fuzzypdc --help``) imports no numerical library beyond the standard one:
+every command imports the study, cvxpy, numba or matplotlib inside its ``run``.
 
 Exit codes: 0 success; 1 a computation failed (for example infeasible LMIs when a design was
 required); 2 bad input (arguments, configuration, paths), with a message naming the input.

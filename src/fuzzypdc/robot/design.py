@@ -14,7 +14,7 @@ import numpy as np
 from fuzzypdc._validation import as_array, check_keywords
 from fuzzypdc.robot.controllers.pdc import PDCController
 from fuzzypdc.robot.tracking import ERROR_BOX, check_box, robot_ts_model, scenario_certificate
-from fuzzypdc.synthesis import Design, synthesize
+from fuzzypdc.synthesis import OPTION_NAMES, Design, synthesize
 from fuzzypdc.ts.analysis import PoleAnalysis, certified_region, closed_loop_poles
 from fuzzypdc.ts.model import TSModel
 
@@ -23,8 +23,6 @@ __all__ = [
     "design_type1",
     "DEFAULT_OBJECTIVE",
     "design_entry",
-    "options_from_config",
-    "start_options_from_config",
 ]
 
 #: The study's default type-1 objective (see the README): the guaranteed cost
@@ -39,16 +37,9 @@ DEFAULT_OBJECTIVE = {
     "R": 0.01 * np.eye(2),
 }
 
-_DESIGN_KEYWORDS = (
-    "conditions",
-    "objective",
-    "decay_rate",
-    "Q",
-    "R",
-    "input_bound",
-    "pole_region",
-    "region_box",
-    "margin",
+#: Keywords of `design_type1`: every synthesis option (`fuzzypdc.synthesis.OPTION_NAMES`) but
+#: ``e0``, which `design_type1` takes as its own argument, and the solver controls.
+_DESIGN_KEYWORDS = tuple(name for name in OPTION_NAMES if name != "e0") + (
     "solver",
     "fallback",
     "max_decay_bounds",
@@ -188,37 +179,3 @@ def design_entry(rd: RobotDesign) -> dict:
             "message": sc.message,
         }
     return entry
-
-
-def options_from_config(cfg: dict) -> tuple[np.ndarray, dict]:
-    """Error box [m, m, rad] and `synthesize` options from a study's ``[type1]`` table."""
-    from fuzzypdc.errors import ConfigError
-
-    if len(cfg["box"]) != 3:
-        raise ConfigError(f"[type1] box = {cfg['box']!r}: expected [e_x m, e_y m, e_theta deg]")
-    box = np.array([cfg["box"][0], cfg["box"][1], np.deg2rad(cfg["box"][2])], dtype=float)
-    opts: dict = {"conditions": cfg["conditions"], "objective": cfg["objective"]}
-    if cfg["objective"] == "guaranteed-cost":
-        if len(cfg["Q"]) != 3 or len(cfg["R"]) != 2:
-            raise ConfigError(
-                f"[type1] Q = {cfg['Q']!r}, R = {cfg['R']!r}: expected 3 and 2 diagonal weights"
-            )
-        opts["Q"] = np.diag(np.asarray(cfg["Q"], dtype=float))
-        opts["R"] = np.diag(np.asarray(cfg["R"], dtype=float))
-    if cfg["decay_rate"] > 0:
-        if cfg["objective"] == "max-decay":
-            raise ConfigError("[type1] decay_rate: give 0 with objective = 'max-decay'")
-        opts["decay_rate"] = float(cfg["decay_rate"])
-    if cfg["input_bound"] > 0:
-        opts["input_bound"] = float(cfg["input_bound"])
-    return box, opts
-
-
-def start_options_from_config(cfg: dict) -> dict:
-    """`synthesize` options of the design certified for the start (``type1-certified``)."""
-    opts: dict = {"conditions": cfg["conditions"], "objective": "feasibility", "region_box": True}
-    if cfg["start_decay_rate"] > 0:
-        opts["decay_rate"] = float(cfg["start_decay_rate"])
-    if cfg["start_input_bound"] > 0:
-        opts["input_bound"] = float(cfg["start_input_bound"])
-    return opts

@@ -10,9 +10,19 @@ import copy
 import tomllib
 from pathlib import Path
 
-from fuzzypdc.errors import ConfigError
+import numpy as np
 
-__all__ = ["DEFAULT_CONFIG", "load_config", "merge_config", "EXAMPLE_CONFIG"]
+from fuzzypdc.errors import ConfigError, InvalidInputError
+
+__all__ = [
+    "DEFAULT_CONFIG",
+    "load_config",
+    "merge_config",
+    "EXAMPLE_CONFIG",
+    "TYPE1_EXTRA_KEYS",
+    "type1_options",
+    "start_options",
+]
 
 DEFAULT_CONFIG: dict = {
     "path": {
@@ -210,4 +220,170 @@ def load_config(path=None) -> dict:
         raise ConfigError(f"--config: no file {path}; `fuzzypdc init` writes an example") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
-    return merge_config(DEFAULT_CONFIG, data, source=str(path))
+    config = merge_config(DEFAULT_CONFIG, data, source=str(path))
+    if "type1" in data:
+        # read the design table now, so that a bad entry is reported with the file's name
+        type1_options(config["type1"], source=str(path))
+        start_options(config["type1"], source=str(path))
+    return config
+
+
+# --------------------------------------------------------------------------------------------
+# the [type1] table: the one reader of the type-1 design options
+# --------------------------------------------------------------------------------------------
+
+#: Keys of the ``[type1]`` table that are not options of `fuzzypdc.synthesis.synthesize`: the
+#: error box, and the two options of the design certified for the start.  Every other key of the
+#: table is named after a synthesis option (`fuzzypdc.synthesis.OPTION_NAMES`).
+TYPE1_EXTRA_KEYS = ("box", "start_decay_rate", "start_input_bound")
+#: Options that the table writes as a number where 0 means "none".
+_ZERO_MEANS_NONE = ("decay_rate", "input_bound")
+#: Options that the table writes as the diagonal of a weight matrix, with its length.
+_DIAGONAL = {"Q": 3, "R": 2}
+_TABLE = "type1"
+
+
+def type1_options(table: dict, *, source: str = "the configuration") -> tuple[np.ndarray, dict]:
+    """Error box and `fuzzypdc.synthesis.synthesize` options from a ``[type1]`` table.
+
+    Every key of the table that names a synthesis option (`fuzzypdc.synthesis.OPTION_NAMES`) is
+    read the same way for every caller: ``conditions``, ``objective`` as given; ``decay_rate``
+    and ``input_bound`` when > 0 (0 means none); ``Q`` and ``R`` as diagonals, used by the
+    ``"guaranteed-cost"`` objective only.
+
+    Parameters
+    ----------
+    table : dict
+        The ``[type1]`` table of a study configuration (`load_config`); missing keys take the
+        `DEFAULT_CONFIG` values.
+    source : str
+        The file the table came from, named in error messages.
+
+    Returns
+    -------
+    box : numpy.ndarray, shape (3,)  [m, m, rad]
+        The error box of the T-S region (the table gives its third entry in degrees).
+    options : dict
+        Keyword options of `fuzzypdc.synthesis.synthesize` (without ``e0``).
+
+    Raises
+    ------
+    ConfigError
+        A key that is neither a synthesis option nor one of `TYPE1_EXTRA_KEYS`, or a bad value
+        (a negative rate, weights of the wrong length, a decay rate with ``"max-decay"``); the
+        message names ``source``, the table and the key.
+    """
+    from fuzzypdc.synthesis import CONDITIONS, OBJECTIVES, OPTION_NAMES
+
+    t = _type1_table(table, source, OPTION_NAMES)
+    box = _box(t["box"], source)
+    opts: dict = {}
+    for name in OPTION_NAMES:
+        if name not in t:
+            continue
+        value = t[name]
+        if name == "conditions":
+            opts[name] = _choice(source, name, value, CONDITIONS)
+        elif name == "objective":
+            opts[name] = _choice(source, name, value, OBJECTIVES)
+        elif name in _ZERO_MEANS_NONE:
+            rate = _non_negative(source, name, value)
+            if rate > 0:
+                opts[name] = rate
+        elif name in _DIAGONAL:
+            if t.get("objective") == "guaranteed-cost":
+                opts[name] = np.diag(_diagonal(source, name, value, _DIAGONAL[name]))
+        else:
+            opts[name] = value
+    if "decay_rate" in opts and opts.get("objective") == "max-decay":
+        raise ConfigError(
+            f"{source}: [{_TABLE}] decay_rate = {t['decay_rate']!r}: a fixed decay rate cannot "
+            "be combined with objective = 'max-decay' (which finds the largest one); set "
+            "decay_rate = 0.0 or choose another objective"
+        )
+    return box, opts
+
+
+def start_options(table: dict, *, source: str = "the configuration") -> dict:
+    """`synthesize` options of the design certified for the start (``type1-certified``).
+
+    A feasibility design with ``region_box=True`` (its certified level set contains ``e0`` and
+    lies in the box), the table's ``conditions``, and ``start_decay_rate``,
+    ``start_input_bound`` as the ``decay_rate`` and ``input_bound`` options (0 means none).
+    Parameters and errors as in `type1_options`.
+    """
+    from fuzzypdc.synthesis import CONDITIONS, OPTION_NAMES
+
+    t = _type1_table(table, source, OPTION_NAMES)
+    opts: dict = {
+        "conditions": _choice(source, "conditions", t["conditions"], CONDITIONS),
+        "objective": "feasibility",
+        "region_box": True,
+    }
+    for name in _ZERO_MEANS_NONE:
+        value = _non_negative(source, f"start_{name}", t[f"start_{name}"])
+        if value > 0:
+            opts[name] = value
+    return opts
+
+
+def _type1_table(table, source: str, option_names) -> dict:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: [{_TABLE}] must be a table of keys, found {table!r}")
+    for key in table:
+        if key not in option_names and key not in TYPE1_EXTRA_KEYS:
+            raise ConfigError(
+                f"{source}: unknown key {key!r} in [{_TABLE}]; accepted keys: "
+                f"{', '.join(DEFAULT_CONFIG[_TABLE])}"
+            )
+    return {**DEFAULT_CONFIG[_TABLE], **table}
+
+
+def _box(value, source: str) -> np.ndarray:
+    from fuzzypdc.robot.tracking import check_box
+
+    where = f"{source}: [{_TABLE}] box = {value!r}"
+    try:
+        if len(value) != 3:
+            raise ConfigError(f"{where}: expected [e_x m, e_y m, e_theta deg] (3 numbers)")
+        return check_box([float(value[0]), float(value[1]), np.deg2rad(float(value[2]))])
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ConfigError):
+            raise
+        detail = str(exc) if isinstance(exc, InvalidInputError) else "expected 3 numbers"
+        raise ConfigError(
+            f"{where}: {detail}; give [e_x m, e_y m, e_theta deg] with positive entries and "
+            "e_theta at most 180 deg"
+        ) from None
+
+
+def _choice(source: str, key: str, value, choices) -> str:
+    if value not in choices:
+        raise ConfigError(
+            f"{source}: [{_TABLE}] {key} = {value!r}: expected one of {', '.join(choices)}"
+        )
+    return value
+
+
+def _non_negative(source: str, key: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = float("nan")
+    if isinstance(value, bool) or not np.isfinite(v) or v < 0:
+        raise ConfigError(
+            f"{source}: [{_TABLE}] {key} = {value!r}: expected a finite number >= 0 (0 means none)"
+        )
+    return v
+
+
+def _diagonal(source: str, key: str, value, n: int) -> np.ndarray:
+    try:
+        d = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        d = None
+    if d is None or d.shape != (n,) or not np.all(np.isfinite(d)) or np.any(d < 0):
+        raise ConfigError(
+            f"{source}: [{_TABLE}] {key} = {value!r}: expected {n} finite diagonal weights >= 0"
+        )
+    return d

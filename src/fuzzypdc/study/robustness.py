@@ -41,6 +41,7 @@ from fuzzypdc.robot.metrics import tracking_metrics
 from fuzzypdc.robot.paths import FixedDuration
 from fuzzypdc.robot.simulation import simulate
 from fuzzypdc.robot.tracking import check_box, robot_it2_model, robot_ts_model
+from fuzzypdc.study.config import type1_options
 from fuzzypdc.synthesis import Disc, synthesize
 from fuzzypdc.synthesis.it2 import certify_it2, synthesize_it2
 from fuzzypdc.ts.analysis import certified_region, closed_loop_poles
@@ -86,25 +87,8 @@ _QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 # --------------------------------------------------------------------------------------------
 
 
-def type1_options_from_config(cfg: dict) -> tuple[np.ndarray, dict]:
-    """Error box ``[m, m, rad]`` and synthesis options from a study's ``[type1]`` table.
-
-    Keys: ``box`` (third entry in degrees), ``conditions``, ``objective``, ``Q``, ``R`` (diagonal
-    weights), ``decay_rate`` (0: none) and, when present, ``input_bound`` (0: none).
-    """
-    try:
-        box = check_box([cfg["box"][0], cfg["box"][1], np.deg2rad(cfg["box"][2])])
-        opts: dict = {"conditions": cfg["conditions"], "objective": cfg["objective"]}
-        if cfg["objective"] == "guaranteed-cost":
-            opts["Q"] = np.diag(np.asarray(cfg["Q"], dtype=float))
-            opts["R"] = np.diag(np.asarray(cfg["R"], dtype=float))
-        if float(cfg.get("decay_rate", 0.0)) > 0 and cfg["objective"] != "max-decay":
-            opts["decay_rate"] = float(cfg["decay_rate"])
-        if float(cfg.get("input_bound", 0.0)) > 0:
-            opts["input_bound"] = float(cfg["input_bound"])
-    except (KeyError, IndexError, TypeError, InvalidInputError) as exc:
-        raise ConfigError(f"[type1]: cannot read the design options ({exc})") from exc
-    return box, opts
+#: The ``[type1]`` table's design options: the study's one reader, under its former name here.
+type1_options_from_config = type1_options
 
 
 @dataclass(frozen=True)
@@ -839,7 +823,7 @@ def robustness_section(
 
     t_all = time.perf_counter()
     cfg2, cfgr = ctx.config["type2"], ctx.config["robustness"]
-    box, options = type1_options_from_config(ctx.config["type1"])
+    box, options = type1_options(ctx.config["type1"])
     uncertainty = _uncertainty_from_config(ctx)
     fd = design_family_controllers(
         ctx.reference,

@@ -275,13 +275,14 @@ def _section_tracking(ctx: StudyContext) -> Section:
 def _section_type1(ctx: StudyContext) -> Section | None:
     """Type-1 PDC designs: the study's tracker and the design certified for its start."""
     from fuzzypdc.report.plots.study import plot_memberships, plot_poles
-    from fuzzypdc.robot.design import design_type1, options_from_config, start_options_from_config
+    from fuzzypdc.robot.design import design_type1
+    from fuzzypdc.study.config import start_options, type1_options
     from fuzzypdc.ts.analysis import closed_loop_poles
 
     names = ctx.config["controllers"]["names"]
     if "type1" not in names and "type1-certified" not in names:
         return None
-    box, opts = options_from_config(ctx.config["type1"])
+    box, opts = type1_options(ctx.config["type1"])
     ctx.extra["box"] = box
     designs = {}
     designs["type1"] = design_type1(ctx.reference, e0=ctx.e0, box=box, name="type1", **opts)
@@ -292,7 +293,7 @@ def _section_type1(ctx: StudyContext) -> Section | None:
         box=box,
         name="type1-certified",
         model=designs["type1"].model,
-        **start_options_from_config(ctx.config["type1"]),
+        **start_options(ctx.config["type1"]),
     )
     rows, paragraphs, analyses = [], [], {}
     info = ctx.extra.setdefault("controller_info", {})

@@ -1,0 +1,49 @@
+"""Takagi-Sugeno models and their analysis: the generic core, independent of any application.
+
+- `fuzzypdc.ts.model`: `PremiseVariable` (a bounded premise with its two sector memberships),
+  `TSModel` (``r = 2^p`` linear rules blended by the premise grades), `sector_grades`,
+  `rule_bits`;
+- `fuzzypdc.ts.it2`: interval type-2 premises and models (`IT2Premise`, `IT2TSModel`) with the
+  grade-ratio bounds of imperfect premise matching;
+- `fuzzypdc.ts.analysis`: closed-loop poles (`closed_loop_poles`, `damping`) and the level sets
+  a Lyapunov matrix certifies (`certified_region`, `box_excursion`).
+
+Only numpy: this layer never imports cvxpy, numba, matplotlib or the robot application.  The
+names below are imported on first use.
+"""
+
+from fuzzypdc import _lazy
+
+_EXPORTS = {
+    **{
+        name: "fuzzypdc.ts.model"
+        for name in ("PremiseVariable", "TSModel", "RegionReport", "sector_grades", "rule_bits")
+    },
+    **{
+        name: "fuzzypdc.ts.it2"
+        for name in (
+            "IT2Premise",
+            "IT2TSModel",
+            "FiringInterval",
+            "RatioBounds",
+            "RatioCheck",
+            "check_ratio_bounds",
+        )
+    },
+    **{
+        name: "fuzzypdc.ts.analysis"
+        for name in (
+            "PoleAnalysis",
+            "closed_loop_poles",
+            "damping",
+            "CertifiedRegion",
+            "certified_region",
+            "BoxExcursion",
+            "box_excursion",
+        )
+    },
+}
+
+__all__ = list(_EXPORTS)
+
+__getattr__, __dir__ = _lazy(__name__, _EXPORTS)

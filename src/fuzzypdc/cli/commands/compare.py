@@ -7,9 +7,6 @@ import json
 import sys
 from pathlib import Path
 
-from fuzzypdc.study.compare import RANKED_METRICS, controller_names, run_comparison
-from fuzzypdc.study.scenarios import SCENARIO_NAMES
-
 __all__ = ["add_parser", "run"]
 
 #: Scenarios whose trajectories are drawn overlaid when --out is given.
@@ -20,19 +17,51 @@ def _names(text):
     return [t.strip() for t in text.split(",") if t.strip()]
 
 
+_DESCRIPTION = (
+    "Simulate every controller on every scenario (all initial errors of a scenario as "
+    "one batch) and report ISE, effort, smoothness, saturation time and the rest of the "
+    "metrics, mean and spread, with the rank of each controller per metric and scenario."
+)
+
+
+def _description() -> str:
+    """The full description, with the registered controllers and scenarios (imports the study)."""
+    from fuzzypdc.study.compare import controller_names
+    from fuzzypdc.study.scenarios import SCENARIO_NAMES
+
+    return (
+        f"{_DESCRIPTION} Controllers: {', '.join(controller_names(include_slow=True))} "
+        "(mpc needs pip install fuzzypdc[mpc] and is slow). "
+        f"Scenarios: {', '.join(SCENARIO_NAMES)}."
+    )
+
+
+class _HelpWithNames(argparse.Action):
+    """``-h/--help`` that lists the controllers and scenarios, imported only when asked for.
+
+    The registry of controllers loads the simulation (numba) and the LMI tools (cvxpy); building
+    the parser of ``fuzzypdc`` must not.
+    """
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, **kw):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.description = _description()
+        parser.print_help()
+        parser.exit()
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``compare`` command to ``subparsers``."""
     parser = subparsers.add_parser(
         "compare",
         help="compare tracking controllers on the scenario suite",
-        description=(
-            "Simulate every controller on every scenario (all initial errors of a scenario as "
-            "one batch) and report ISE, effort, smoothness, saturation time and the rest of the "
-            "metrics, mean and spread, with the rank of each controller per metric and "
-            f"scenario. Controllers: {', '.join(controller_names(include_slow=True))} "
-            "(mpc needs pip install fuzzypdc[mpc] and is slow). "
-            f"Scenarios: {', '.join(SCENARIO_NAMES)}."
-        ),
+        description=_DESCRIPTION + " Run with --help for the controller and scenario names.",
+        add_help=False,
+    )
+    parser.add_argument(
+        "-h", "--help", action=_HelpWithNames, help="show this help message and exit"
     )
     parser.add_argument(
         "--controllers",
@@ -69,6 +98,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run the comparison; write files to ``--out``; print a table or JSON."""
+    from fuzzypdc.io import to_jsonable
+    from fuzzypdc.study.compare import RANKED_METRICS, run_comparison
+
     quiet = args.json
 
     def progress(ctrl, scen):
@@ -88,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         _write(result, Path(args.out))
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+        print(json.dumps(to_jsonable(result.to_dict()), indent=2, allow_nan=False))
     else:
         print(result.to_markdown())
         print()
@@ -99,21 +131,17 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write(result, out: Path) -> None:
+    from fuzzypdc.io import write_json
     from fuzzypdc.report.plots.compare import metric_panel, trajectories_overlay
 
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "comparison.json", "w", encoding="utf-8") as fh:
-        json.dump(result.to_dict(), fh, indent=2, allow_nan=False)
+    write_json(out / "comparison.json", result.to_dict())
     result.to_csv(out / "comparison.csv")
     if result.tuning:
-        with open(out / "tuned_params.json", "w", encoding="utf-8") as fh:
-            json.dump(result.tuning, fh, indent=2, allow_nan=False)
-    import matplotlib.pyplot as plt
-
+        write_json(out / "tuned_params.json", result.tuning)
     fig = metric_panel(result)
     for ext in ("png", "svg"):
         fig.savefig(out / f"compare_metrics.{ext}")
-    plt.close(fig)
     scenarios = {s for _, s in result.trajectories}
     for scen in OVERLAY_SCENARIOS:
         if scen not in scenarios:
@@ -122,4 +150,3 @@ def _write(result, out: Path) -> None:
         fig = trajectories_overlay(runs, title=f"{scen}: first initial error")
         for ext in ("png", "svg"):
             fig.savefig(out / f"compare_trajectories_{scen}.{ext}")
-        plt.close(fig)

@@ -37,8 +37,8 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from fuzzypdc.io import to_jsonable
-    from fuzzypdc.robot.design import design_type1, options_from_config
-    from fuzzypdc.study.config import load_config
+    from fuzzypdc.robot.design import design_type1
+    from fuzzypdc.study.config import load_config, type1_options
     from fuzzypdc.study.runner import build_reference, initial_error
 
     config = load_config(args.config)
@@ -58,7 +58,7 @@ def run(args) -> int:
         cfg["decay_rate"] = 0.0
     reference = build_reference(config)
     e0 = initial_error(config)
-    box, opts = options_from_config(cfg)
+    box, opts = type1_options(cfg, source=args.config or "the default configuration")
     if args.certified_start:
         opts["region_box"] = True
     rd = design_type1(reference, e0=e0, box=box, name="type1", **opts)

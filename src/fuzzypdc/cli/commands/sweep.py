@@ -7,7 +7,6 @@ import json
 import sys
 
 from fuzzypdc.errors import FuzzyPDCError, InvalidInputError
-from fuzzypdc.study.sweep import SweepSpec, run_sweep
 
 __all__ = ["add_parser", "run"]
 
@@ -77,6 +76,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep described by ``args``; return the exit code."""
+    from fuzzypdc.io import to_jsonable
+    from fuzzypdc.study.sweep import SweepSpec, run_sweep
+
     try:
         spec = SweepSpec.from_toml(args.config)
         result = run_sweep(
@@ -112,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"fuzzypdc sweep: error: figures: {exc}", file=sys.stderr)
             return 2
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(to_jsonable(summary), indent=2, allow_nan=False))
     else:
         print(
             f"sweep {spec.name!r}: {summary['n_points']} points, {summary['n_ok']} ok, "

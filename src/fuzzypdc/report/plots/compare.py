@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 __all__ = ["metric_bars", "metric_panel", "trajectories_overlay"]
 
@@ -97,7 +97,8 @@ def metric_bars(
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
+    fig = Figure(figsize=(9, 4), layout="constrained")
+    ax = fig.subplots()
     _bars(ax, result, metric, scenarios, controllers, log)
     ax.set_title(f"{metric} per scenario (mean, whiskers min-max over initial errors)")
     ax.legend(ncol=4, fontsize="small")
@@ -115,9 +116,8 @@ def metric_panel(
     path=None,
 ):
     """One `metric_bars` panel per metric, stacked, with a shared legend."""
-    fig, axes = plt.subplots(
-        len(metrics), 1, figsize=(10, 3.0 * len(metrics)), layout="constrained", squeeze=False
-    )
+    fig = Figure(figsize=(10, 3.0 * len(metrics)), layout="constrained")
+    axes = fig.subplots(len(metrics), 1, squeeze=False)
     for ax, m in zip(axes[:, 0], metrics):
         _bars(ax, result, m, scenarios, controllers, log=m != "saturation_time")
     handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -143,7 +143,8 @@ def trajectories_overlay(results: Mapping, *, run: int = 0, title: str | None = 
     -------
     matplotlib.figure.Figure
     """
-    fig, (ax, ax_e) = plt.subplots(1, 2, figsize=(11, 4.5), layout="constrained")
+    fig = Figure(figsize=(11, 4.5), layout="constrained")
+    ax, ax_e = fig.subplots(1, 2)
     first = next(iter(results.values()))
     ax.plot(first.q_R[:, run, 0], first.q_R[:, run, 1], "k--", lw=2, label="reference")
     for label, res in results.items():

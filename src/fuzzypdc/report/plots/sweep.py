@@ -1,8 +1,8 @@
 """Figures from sweep records: heatmaps over two parameters, metric distributions.
 
-Part of `fuzzypdc.report.plots`, the only package that imports matplotlib (its ``__init__``
-selects the
-Agg backend).  The records are those of `fuzzypdc.study.sweep` (``run_sweep(...).records`` or
+Part of `fuzzypdc.report.plots`, the only package that imports matplotlib; the figures are
+`matplotlib.figure.Figure` objects made without pyplot, so the user's backend is left alone.
+The records are those of `fuzzypdc.study.sweep` (``run_sweep(...).records`` or
 ``read_records(path)``).
 """
 
@@ -12,8 +12,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
 
 from fuzzypdc.errors import InvalidInputError
 
@@ -124,7 +125,7 @@ def sweep_heatmap(
     x_values, y_values, Z = sweep_grid(records, field, x=x, y=y, reduce=reduce)
     x, y = _pick_axes(records, x, y)
     fig, ax = _figure(ax)
-    cm = plt.get_cmap(cmap).copy()
+    cm = matplotlib.colormaps[cmap].copy()
     cm = cm.with_extremes(bad="0.85")
     image = ax.imshow(np.ma.masked_invalid(Z), origin="lower", aspect="auto", cmap=cm)
     fig.colorbar(image, ax=ax, label=f"{field} ({reduce})")
@@ -157,7 +158,7 @@ def feasibility_heatmap(
     )
     x, y = _pick_axes(records, x, y)
     fig, ax = _figure(ax)
-    cm = matplotlib.colors.ListedColormap(["tab:red", "tab:green"])
+    cm = ListedColormap(["tab:red", "tab:green"])
     cm = cm.with_extremes(bad="0.85")
     image = ax.imshow(
         np.ma.masked_invalid(Z), origin="lower", aspect="auto", cmap=cm, vmin=0.0, vmax=1.0
@@ -204,7 +205,8 @@ def metric_distributions(
     ok = [r for r in records if r["status"] == "ok"]
     groups = sorted({r["params"].get(by) for r in ok}, key=str) if by is not None else [None]
     if ax is None:
-        fig, axes = plt.subplots(1, len(fields), figsize=(3.2 * len(fields) + 1, 3.6))
+        fig = Figure(figsize=(3.2 * len(fields) + 1, 3.6))
+        axes = fig.subplots(1, len(fields))
         axes = np.atleast_1d(axes)
     else:
         axes = np.atleast_1d(ax)
@@ -281,14 +283,14 @@ def sweep_figures(records: Sequence[dict], directory, *, dpi: int = 120) -> list
     for name, fig in figures.items():
         path = directory / name
         fig.savefig(path, dpi=dpi, bbox_inches="tight")
-        plt.close(fig)
         written.append(path)
     return written
 
 
 def _figure(ax):
     if ax is None:
-        fig, ax = plt.subplots(figsize=(5.5, 4.2))
+        fig = Figure(figsize=(5.5, 4.2))
+        ax = fig.subplots()
         return fig, ax
     return ax.figure, ax
 
