@@ -1,11 +1,15 @@
-"""Files written safely: atomic replacement, report folders that never clobber a user's work."""
+"""Files written safely (atomic replacement, report folders that never clobber a user's work)
+and the one converter of numpy data to JSON (`to_jsonable`)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -38,21 +42,66 @@ def atomic_write_text(path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def to_jsonable(obj):
-    """Convert numpy arrays and scalars (recursively) to JSON types; non-finite floats to None."""
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
+def to_jsonable(obj, *, strict: bool = False, where: str = "value"):
+    """The one numpy-to-JSON converter of fuzzypdc: plain JSON types, recursively.
+
+    - numpy arrays become (nested) lists, numpy scalars Python ``bool``/``int``/``float``;
+    - a non-finite float (``inf``, ``nan``) becomes None, as the ``results.json`` contract says
+      (``fuzzypdc/report/results.schema.json``: non-finite numbers are written as null);
+    - an object with a ``to_dict()`` method (the frozen result dataclasses) is replaced by what it
+      returns; any other dataclass becomes ``{"type": class name, field: value, ...}``;
+    - mappings become dicts with string keys, tuples and lists become lists;
+    - strings, None and other values pass unchanged (``json.dumps`` refuses what it cannot write).
+
+    Parameters
+    ----------
+    obj : object
+    strict : bool, keyword-only
+        For data that must be exact (sweep records): a non-finite float raises
+        `FloatingPointError`, a non-string key or a value of another type raises `TypeError`.
+    where : str, keyword-only
+        Name of ``obj`` in the messages of ``strict`` mode, e.g. ``"result"``.
+
+    Returns
+    -------
+    object
+        Made of dict, list, str, int, float, bool and None only (unless not ``strict`` and an
+        unknown type passed through).
+    """
+    if obj is None or isinstance(obj, str):
+        return obj
     if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
+        return to_jsonable(obj.tolist(), strict=strict, where=where)
+    if isinstance(obj, bool | np.bool_):
         return bool(obj)
-    if isinstance(obj, (int, np.integer)):
+    if isinstance(obj, int | np.integer):
         return int(obj)
-    if isinstance(obj, (float, np.floating)):
+    if isinstance(obj, float | np.floating):
         f = float(obj)
-        return f if np.isfinite(f) else None
+        if math.isfinite(f):
+            return f
+        if strict:
+            raise FloatingPointError(f"{where} is {f}; expected a finite number")
+        return None
+    if isinstance(obj, Mapping):
+        out = {}
+        for k, v in obj.items():
+            if strict and not isinstance(k, str):
+                raise TypeError(f"{where}: expected string keys but found {k!r}")
+            out[str(k)] = to_jsonable(v, strict=strict, where=f"{where}[{k!r}]")
+        return out
+    if isinstance(obj, list | tuple):
+        return [to_jsonable(v, strict=strict, where=f"{where}[{i}]") for i, v in enumerate(obj)]
+    if callable(getattr(obj, "to_dict", None)):
+        return to_jsonable(obj.to_dict(), strict=strict, where=where)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        return to_jsonable({"type": type(obj).__name__, **fields}, strict=strict, where=where)
+    if strict:
+        raise TypeError(
+            f"{where}: expected a JSON-able value (number, string, bool, None, list, dict) but "
+            f"found {type(obj).__name__}"
+        )
     return obj
 
 

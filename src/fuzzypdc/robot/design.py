@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fuzzypdc._validation import as_array, check_keywords
+from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.controllers.pdc import PDCController
 from fuzzypdc.robot.tracking import ERROR_BOX, check_box, robot_ts_model, scenario_certificate
 from fuzzypdc.synthesis import OPTION_NAMES, Design, synthesize
@@ -151,8 +152,8 @@ def design_entry(rd: RobotDesign) -> dict:
         "premise_names": list(rd.model.names),
         "premise_bounds": [[float(lo), float(hi)] for lo, hi in zip(rd.model.low, rd.model.high)],
         "n_rules": rd.model.n_rules,
-        "P": None if d.P is None else np.asarray(d.P).tolist(),
-        "F": None if d.F is None else np.asarray(d.F).tolist(),
+        "P": to_jsonable(d.P),
+        "F": to_jsonable(d.F),
         "decay_rate": d.decay_rate,
         "cost_bound": d.cost_bound,
         "solver": d.solver,
@@ -160,7 +161,7 @@ def design_entry(rd: RobotDesign) -> dict:
         "solve_time": d.solve_time,
         "total_time": d.total_time,
         "certificate": None if d.certificate is None else d.certificate.to_dict(),
-        "box": rd.box.tolist(),
+        "box": to_jsonable(rd.box),
     }
     if d.certified:
         poles = rd.poles()
@@ -170,7 +171,7 @@ def design_entry(rd: RobotDesign) -> dict:
         entry["certified_region"] = {
             "level": region.level,
             "binding_state": region.binding,
-            "semi_axes": region.semi_axes().tolist(),
+            "semi_axes": to_jsonable(region.semi_axes()),
         }
         entry["certified_for_start"] = {
             "certified": sc.certified,

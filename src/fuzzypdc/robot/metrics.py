@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from fuzzypdc.io import to_jsonable
+
 __all__ = [
     "ERROR_COMPONENTS",
     "SETTLE_POSITION_TOL",
@@ -118,8 +120,7 @@ def metrics_summary(metrics: dict, index: int | None = None) -> dict:
     """
 
     def scalar(x):
-        x = float(x)
-        return x if np.isfinite(x) else None
+        return to_jsonable(float(x))
 
     out = {}
     for key, val in metrics.items():

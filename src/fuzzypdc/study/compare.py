@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.controllers.classical import ClassicalController
 from fuzzypdc.robot.controllers.kanayama import KanayamaController
 from fuzzypdc.robot.controllers.lqr import LQRController
@@ -228,8 +229,7 @@ def _reduce(m: dict, key: str) -> np.ndarray:
 
 def _stats(values: np.ndarray) -> dict:
     def f(x):
-        x = float(x)
-        return x if math.isfinite(x) else None
+        return to_jsonable(float(x))
 
     finite = values[np.isfinite(values)]
     if finite.size == 0:
@@ -409,7 +409,7 @@ def compare(
         elapsed[label] = 0.0
         for sc in scenarios:
             ctrl = entry(sc) if callable(entry) and not hasattr(entry, "command") else entry
-            params[label] = _jsonable(ctrl.params())
+            params[label] = to_jsonable(ctrl.params())
             if progress is not None:
                 progress(label, sc.name)
             t0 = time.perf_counter()
@@ -442,18 +442,6 @@ def compare(
         trajectories=trajectories,
         elapsed={k: round(v, 3) for k, v in elapsed.items()},
     )
-
-
-def _jsonable(obj):
-    if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def run_comparison(

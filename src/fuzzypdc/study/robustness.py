@@ -27,6 +27,7 @@ import numpy as np
 
 from fuzzypdc._validation import as_array, check_keywords
 from fuzzypdc.errors import ConfigError, InvalidInputError, PathError
+from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.controllers.classical import ClassicalController
 from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
 from fuzzypdc.robot.controllers.pdc import PDCController
@@ -460,13 +461,13 @@ class RobustnessResult:
 
         Infinite values (a median of runs that never settle) are written as null.
         """
-        return _finite_or_none(
+        return to_jsonable(
             {
                 "n_paths": self.n_paths,
                 "n_errors": self.n_errors,
                 "n_runs": self.n_paths * self.n_errors,
                 "seed": self.seed,
-                "initial_errors": self.errors.tolist(),
+                "initial_errors": self.errors,
                 "controllers": list(self.controllers),
                 "distributions": {
                     c: {m: self.distribution(c, m) for m in self.metrics[c]}
@@ -604,16 +605,6 @@ def _quantile_inf(values, qs) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         lin = v[lo] + w * (v[hi] - v[lo])
     return np.where(np.isinf(v[hi]) | np.isinf(v[lo]), np.where(w > 0, v[hi], v[lo]), lin)
-
-
-def _finite_or_none(obj):
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite_or_none(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def _quantiles(v) -> dict:
@@ -848,7 +839,7 @@ def robustness_section(
     entry["uncertainty"] = uncertainty.to_dict()
     entry["n_grid"] = int(cfg2["n_grid"])
     entry["outer_extremes"] = fd.outer
-    entry["box"] = box.tolist()
+    entry["box"] = to_jsonable(box)
     if d2.certified:
         cert, ratio = certify_it2(d2, model2)
         entry["independent_check"] = {"lmi": cert.passed, "ratio": ratio.passed}
@@ -856,7 +847,7 @@ def robustness_section(
         entry["certified_region"] = {
             "level": region.level,
             "binding_state": region.binding,
-            "semi_axes": region.semi_axes().tolist(),
+            "semi_axes": to_jsonable(region.semi_axes()),
         }
         entry["certified_for_start"] = bool(region.contains(ctx.e0))
         entry["poles"] = closed_loop_poles(model2.outer, d2.F).summary()
@@ -908,7 +899,7 @@ def robustness_section(
     ctx.results["robustness"] = {
         "uncertainty": uncertainty.to_dict(),
         "designs": fd.summary(),
-        "shared_objective": _jsonable(fd.options),
+        "shared_objective": to_jsonable(fd.options),
         "study": rr.to_dict(),
         "feasibility_map": fmap.to_dict(),
         "timings": {
@@ -1219,14 +1210,3 @@ def _closing_note(rr: RobustnessResult) -> str:
         + "; ".join(paired)
         + "."
     )
-
-
-def _jsonable(d: dict) -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        elif isinstance(v, Disc):
-            v = {"type": "Disc", "q": v.q, "rho": v.rho}
-        out[k] = v
-    return out

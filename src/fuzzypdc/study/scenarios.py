@@ -15,6 +15,7 @@ import numpy as np
 
 from fuzzypdc._validation import as_array, check_finite, check_positive
 from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.kinematics import DifferentialDrive
 from fuzzypdc.robot.paths import FastestTimeLaw, FixedDuration, Reference, paper_path
 from fuzzypdc.robot.references import CircleReference, LemniscateReference, sharp_s_curve
@@ -165,7 +166,7 @@ class Scenario:
             "reference": self.reference.summary(),
             "robot": robot(self.robot),
             "plant": robot(self.plant),
-            "e0": self.e0.tolist(),
+            "e0": to_jsonable(self.e0),
             "noise": None if self.noise is None else list(self.noise),
             "seed": self.seed,
             "t_final": self.t_final,

@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 
 from fuzzypdc.errors import ConfigError, InfeasibleLMIError, InvalidInputError
+from fuzzypdc.io import to_jsonable
 
 __all__ = [
     "SweepSpec",
@@ -937,7 +938,7 @@ def _run_point(fn: Callable[..., dict], point: SweepPoint, fixed: dict) -> dict:
             raise TypeError(
                 f"point function returned {type(result).__name__}; expected a dict of results"
             )
-        result = _to_jsonable(dict(result), "result")
+        result = to_jsonable(dict(result), strict=True, where="result")
     except Exception as exc:
         tail = traceback.format_exc().splitlines()[-TRACEBACK_TAIL_LINES:]
         return _record(
@@ -967,30 +968,6 @@ def _error_record(point: SweepPoint, error_type: str, message: Any) -> dict:
     """An error record made by the parent (the point's worker did not return one)."""
     error = {"type": error_type, "message": str(message), "traceback": ""}
     return _record(point, "error", error=error)
-
-
-def _to_jsonable(value: Any, where: str) -> Any:
-    if isinstance(value, np.ndarray | np.generic):
-        value = value.tolist()
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise FloatingPointError(f"{where} is {value}; a point must return finite numbers")
-        return value
-    if value is None or isinstance(value, bool | int | str):
-        return value
-    if isinstance(value, Mapping):
-        out = {}
-        for k, v in value.items():
-            if not isinstance(k, str):
-                raise TypeError(f"{where}: expected string keys but found {k!r}")
-            out[k] = _to_jsonable(v, f"{where}[{k!r}]")
-        return out
-    if isinstance(value, list | tuple):
-        return [_to_jsonable(v, f"{where}[{i}]") for i, v in enumerate(value)]
-    raise TypeError(
-        f"{where}: expected a JSON-able value (number, string, bool, None, list, dict) but "
-        f"found {type(value).__name__}"
-    )
 
 
 def _ignore_sigint() -> None:

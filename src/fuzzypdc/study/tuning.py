@@ -30,6 +30,7 @@ from scipy.stats import qmc
 
 from fuzzypdc._validation import check_positive
 from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.controllers.base import FeedbackController
 from fuzzypdc.robot.metrics import tracking_metrics
 
@@ -330,8 +331,8 @@ def tune(
     ok = math.isfinite(j_best) and j_best < objective.penalty
     return TuningResult(
         name=name or getattr(probe, "name", "controller"),
-        params=_plain(tuned_full),
-        default_params=_plain(default_full),
+        params=to_jsonable(tuned_full),
+        default_params=to_jsonable(default_full),
         objective=float(j_best),
         objective_default=float(j_default),
         n_evaluations=len(history),
@@ -356,12 +357,3 @@ def _simplex(x0: np.ndarray) -> np.ndarray:
         p[i] = p[i] + 0.15 if p[i] + 0.15 <= 1.0 else p[i] - 0.15
         pts.append(p)
     return np.array(pts)
-
-
-def _plain(d: Mapping) -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, np.generic):
-            v = v.item()
-        out[str(k)] = v
-    return out
