@@ -2,8 +2,8 @@
 errors to exit codes.  One module per subcommand in `fuzzypdc.cli.commands` (``run``,
 ``reference``, ``design``, ``compare``, ``sweep``, ``init``), each with ``add_parser`` and ``run``.
 
-Building the parser (``fuzzypdc --help``) imports no numerical library beyond the standard one:
-every command imports the study, cvxpy, numba or matplotlib inside its ``run``.
+Building the parser (``fuzzypdc --help``) loads neither cvxpy, numba nor matplotlib: every
+command imports the study, and through it the solvers and the figures, inside its ``run``.
 
 Exit codes: 0 success; 1 a computation failed (for example infeasible LMIs when a design was
 required); 2 bad input (arguments, configuration, paths), with a message naming the input.
