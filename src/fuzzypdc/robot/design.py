@@ -12,9 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from fuzzypdc._validation import as_array, check_keywords
+from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.controllers.pdc import PDCController
 from fuzzypdc.robot.tracking import ERROR_BOX, check_box, robot_ts_model, scenario_certificate
-from fuzzypdc.synthesis import Design, synthesize
+from fuzzypdc.synthesis import OPTION_NAMES, Design, synthesize
 from fuzzypdc.ts.analysis import PoleAnalysis, certified_region, closed_loop_poles
 from fuzzypdc.ts.model import TSModel
 
@@ -23,8 +24,6 @@ __all__ = [
     "design_type1",
     "DEFAULT_OBJECTIVE",
     "design_entry",
-    "options_from_config",
-    "start_options_from_config",
 ]
 
 #: The study's default type-1 objective (see the README): the guaranteed cost
@@ -39,16 +38,9 @@ DEFAULT_OBJECTIVE = {
     "R": 0.01 * np.eye(2),
 }
 
-_DESIGN_KEYWORDS = (
-    "conditions",
-    "objective",
-    "decay_rate",
-    "Q",
-    "R",
-    "input_bound",
-    "pole_region",
-    "region_box",
-    "margin",
+#: Keywords of `design_type1`: every synthesis option (`fuzzypdc.synthesis.OPTION_NAMES`) but
+#: ``e0``, which `design_type1` takes as its own argument, and the solver controls.
+_DESIGN_KEYWORDS = tuple(name for name in OPTION_NAMES if name != "e0") + (
     "solver",
     "fallback",
     "max_decay_bounds",
@@ -160,8 +152,8 @@ def design_entry(rd: RobotDesign) -> dict:
         "premise_names": list(rd.model.names),
         "premise_bounds": [[float(lo), float(hi)] for lo, hi in zip(rd.model.low, rd.model.high)],
         "n_rules": rd.model.n_rules,
-        "P": None if d.P is None else np.asarray(d.P).tolist(),
-        "F": None if d.F is None else np.asarray(d.F).tolist(),
+        "P": to_jsonable(d.P),
+        "F": to_jsonable(d.F),
         "decay_rate": d.decay_rate,
         "cost_bound": d.cost_bound,
         "solver": d.solver,
@@ -169,7 +161,7 @@ def design_entry(rd: RobotDesign) -> dict:
         "solve_time": d.solve_time,
         "total_time": d.total_time,
         "certificate": None if d.certificate is None else d.certificate.to_dict(),
-        "box": rd.box.tolist(),
+        "box": to_jsonable(rd.box),
     }
     if d.certified:
         poles = rd.poles()
@@ -179,7 +171,7 @@ def design_entry(rd: RobotDesign) -> dict:
         entry["certified_region"] = {
             "level": region.level,
             "binding_state": region.binding,
-            "semi_axes": region.semi_axes().tolist(),
+            "semi_axes": to_jsonable(region.semi_axes()),
         }
         entry["certified_for_start"] = {
             "certified": sc.certified,
@@ -188,37 +180,3 @@ def design_entry(rd: RobotDesign) -> dict:
             "message": sc.message,
         }
     return entry
-
-
-def options_from_config(cfg: dict) -> tuple[np.ndarray, dict]:
-    """Error box [m, m, rad] and `synthesize` options from a study's ``[type1]`` table."""
-    from fuzzypdc.errors import ConfigError
-
-    if len(cfg["box"]) != 3:
-        raise ConfigError(f"[type1] box = {cfg['box']!r}: expected [e_x m, e_y m, e_theta deg]")
-    box = np.array([cfg["box"][0], cfg["box"][1], np.deg2rad(cfg["box"][2])], dtype=float)
-    opts: dict = {"conditions": cfg["conditions"], "objective": cfg["objective"]}
-    if cfg["objective"] == "guaranteed-cost":
-        if len(cfg["Q"]) != 3 or len(cfg["R"]) != 2:
-            raise ConfigError(
-                f"[type1] Q = {cfg['Q']!r}, R = {cfg['R']!r}: expected 3 and 2 diagonal weights"
-            )
-        opts["Q"] = np.diag(np.asarray(cfg["Q"], dtype=float))
-        opts["R"] = np.diag(np.asarray(cfg["R"], dtype=float))
-    if cfg["decay_rate"] > 0:
-        if cfg["objective"] == "max-decay":
-            raise ConfigError("[type1] decay_rate: give 0 with objective = 'max-decay'")
-        opts["decay_rate"] = float(cfg["decay_rate"])
-    if cfg["input_bound"] > 0:
-        opts["input_bound"] = float(cfg["input_bound"])
-    return box, opts
-
-
-def start_options_from_config(cfg: dict) -> dict:
-    """`synthesize` options of the design certified for the start (``type1-certified``)."""
-    opts: dict = {"conditions": cfg["conditions"], "objective": "feasibility", "region_box": True}
-    if cfg["start_decay_rate"] > 0:
-        opts["decay_rate"] = float(cfg["start_decay_rate"])
-    if cfg["start_input_bound"] > 0:
-        opts["input_bound"] = float(cfg["start_input_bound"])
-    return opts

@@ -27,6 +27,7 @@ import numpy as np
 
 from fuzzypdc._validation import as_array, check_keywords
 from fuzzypdc.errors import ConfigError, InvalidInputError, PathError
+from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.controllers.classical import ClassicalController
 from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
 from fuzzypdc.robot.controllers.pdc import PDCController
@@ -41,6 +42,7 @@ from fuzzypdc.robot.metrics import tracking_metrics
 from fuzzypdc.robot.paths import FixedDuration
 from fuzzypdc.robot.simulation import simulate
 from fuzzypdc.robot.tracking import check_box, robot_it2_model, robot_ts_model
+from fuzzypdc.study.config import type1_options
 from fuzzypdc.synthesis import Disc, synthesize
 from fuzzypdc.synthesis.it2 import certify_it2, synthesize_it2
 from fuzzypdc.ts.analysis import certified_region, closed_loop_poles
@@ -86,25 +88,8 @@ _QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 # --------------------------------------------------------------------------------------------
 
 
-def type1_options_from_config(cfg: dict) -> tuple[np.ndarray, dict]:
-    """Error box ``[m, m, rad]`` and synthesis options from a study's ``[type1]`` table.
-
-    Keys: ``box`` (third entry in degrees), ``conditions``, ``objective``, ``Q``, ``R`` (diagonal
-    weights), ``decay_rate`` (0: none) and, when present, ``input_bound`` (0: none).
-    """
-    try:
-        box = check_box([cfg["box"][0], cfg["box"][1], np.deg2rad(cfg["box"][2])])
-        opts: dict = {"conditions": cfg["conditions"], "objective": cfg["objective"]}
-        if cfg["objective"] == "guaranteed-cost":
-            opts["Q"] = np.diag(np.asarray(cfg["Q"], dtype=float))
-            opts["R"] = np.diag(np.asarray(cfg["R"], dtype=float))
-        if float(cfg.get("decay_rate", 0.0)) > 0 and cfg["objective"] != "max-decay":
-            opts["decay_rate"] = float(cfg["decay_rate"])
-        if float(cfg.get("input_bound", 0.0)) > 0:
-            opts["input_bound"] = float(cfg["input_bound"])
-    except (KeyError, IndexError, TypeError, InvalidInputError) as exc:
-        raise ConfigError(f"[type1]: cannot read the design options ({exc})") from exc
-    return box, opts
+#: The ``[type1]`` table's design options: the study's one reader, under its former name here.
+type1_options_from_config = type1_options
 
 
 @dataclass(frozen=True)
@@ -476,13 +461,13 @@ class RobustnessResult:
 
         Infinite values (a median of runs that never settle) are written as null.
         """
-        return _finite_or_none(
+        return to_jsonable(
             {
                 "n_paths": self.n_paths,
                 "n_errors": self.n_errors,
                 "n_runs": self.n_paths * self.n_errors,
                 "seed": self.seed,
-                "initial_errors": self.errors.tolist(),
+                "initial_errors": self.errors,
                 "controllers": list(self.controllers),
                 "distributions": {
                     c: {m: self.distribution(c, m) for m in self.metrics[c]}
@@ -620,16 +605,6 @@ def _quantile_inf(values, qs) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         lin = v[lo] + w * (v[hi] - v[lo])
     return np.where(np.isinf(v[hi]) | np.isinf(v[lo]), np.where(w > 0, v[hi], v[lo]), lin)
-
-
-def _finite_or_none(obj):
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite_or_none(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def _quantiles(v) -> dict:
@@ -839,7 +814,7 @@ def robustness_section(
 
     t_all = time.perf_counter()
     cfg2, cfgr = ctx.config["type2"], ctx.config["robustness"]
-    box, options = type1_options_from_config(ctx.config["type1"])
+    box, options = type1_options(ctx.config["type1"])
     uncertainty = _uncertainty_from_config(ctx)
     fd = design_family_controllers(
         ctx.reference,
@@ -864,7 +839,7 @@ def robustness_section(
     entry["uncertainty"] = uncertainty.to_dict()
     entry["n_grid"] = int(cfg2["n_grid"])
     entry["outer_extremes"] = fd.outer
-    entry["box"] = box.tolist()
+    entry["box"] = to_jsonable(box)
     if d2.certified:
         cert, ratio = certify_it2(d2, model2)
         entry["independent_check"] = {"lmi": cert.passed, "ratio": ratio.passed}
@@ -872,7 +847,7 @@ def robustness_section(
         entry["certified_region"] = {
             "level": region.level,
             "binding_state": region.binding,
-            "semi_axes": region.semi_axes().tolist(),
+            "semi_axes": to_jsonable(region.semi_axes()),
         }
         entry["certified_for_start"] = bool(region.contains(ctx.e0))
         entry["poles"] = closed_loop_poles(model2.outer, d2.F).summary()
@@ -924,7 +899,7 @@ def robustness_section(
     ctx.results["robustness"] = {
         "uncertainty": uncertainty.to_dict(),
         "designs": fd.summary(),
-        "shared_objective": _jsonable(fd.options),
+        "shared_objective": to_jsonable(fd.options),
         "study": rr.to_dict(),
         "feasibility_map": fmap.to_dict(),
         "timings": {
@@ -1235,14 +1210,3 @@ def _closing_note(rr: RobustnessResult) -> str:
         + "; ".join(paired)
         + "."
     )
-
-
-def _jsonable(d: dict) -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        elif isinstance(v, Disc):
-            v = {"type": "Disc", "q": v.q, "rho": v.rho}
-        out[k] = v
-    return out
