@@ -15,7 +15,8 @@ controller, and reports metric distributions, how often and how far each control
 certified region (the invariant level set ``e' P e <= c`` inside the error box, and the premise
 bounds of its model), and smoothness.  `feasibility_map` grows the uncertainty set about its
 centre and records whether the LMIs stay feasible and the best certified decay rate.
-`robustness_section` puts all of it in the study's report.
+`type2_robustness` runs all of it for the study's configuration and returns the numbers
+(`Type2Result`); `fuzzypdc.report.sections.type2` turns them into report sections.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from fuzzypdc._validation import as_array, check_keywords
-from fuzzypdc.errors import ConfigError, InvalidInputError, PathError
+from fuzzypdc.errors import InvalidInputError, PathError
 from fuzzypdc.robot.controllers.classical import ClassicalController
 from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
 from fuzzypdc.robot.controllers.pdc import PDCController
@@ -34,13 +35,12 @@ from fuzzypdc.robot.family import (
     PAPER_FAMILIES,
     ReferenceFamily,
     UncertaintySet,
-    nominal_parameters,
 )
 from fuzzypdc.robot.kinematics import sinc
 from fuzzypdc.robot.metrics import tracking_metrics
-from fuzzypdc.robot.paths import FixedDuration
 from fuzzypdc.robot.simulation import simulate
 from fuzzypdc.robot.tracking import check_box, robot_it2_model, robot_ts_model
+from fuzzypdc.study.setup import type1_options_from_config, uncertainty_from_config
 from fuzzypdc.synthesis import Disc, synthesize
 from fuzzypdc.synthesis.it2 import certify_it2, synthesize_it2
 from fuzzypdc.ts.analysis import certified_region, closed_loop_poles
@@ -56,8 +56,8 @@ __all__ = [
     "robustness_study",
     "FeasibilityMap",
     "feasibility_map",
-    "robustness_section",
-    "type1_options_from_config",
+    "Type2Result",
+    "type2_robustness",
 ]
 
 #: Metrics whose distributions the study reports (lower is better for every one).
@@ -84,27 +84,6 @@ _QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 # --------------------------------------------------------------------------------------------
 # designs
 # --------------------------------------------------------------------------------------------
-
-
-def type1_options_from_config(cfg: dict) -> tuple[np.ndarray, dict]:
-    """Error box ``[m, m, rad]`` and synthesis options from a study's ``[type1]`` table.
-
-    Keys: ``box`` (third entry in degrees), ``conditions``, ``objective``, ``Q``, ``R`` (diagonal
-    weights), ``decay_rate`` (0: none) and, when present, ``input_bound`` (0: none).
-    """
-    try:
-        box = check_box([cfg["box"][0], cfg["box"][1], np.deg2rad(cfg["box"][2])])
-        opts: dict = {"conditions": cfg["conditions"], "objective": cfg["objective"]}
-        if cfg["objective"] == "guaranteed-cost":
-            opts["Q"] = np.diag(np.asarray(cfg["Q"], dtype=float))
-            opts["R"] = np.diag(np.asarray(cfg["R"], dtype=float))
-        if float(cfg.get("decay_rate", 0.0)) > 0 and cfg["objective"] != "max-decay":
-            opts["decay_rate"] = float(cfg["decay_rate"])
-        if float(cfg.get("input_bound", 0.0)) > 0:
-            opts["input_bound"] = float(cfg["input_bound"])
-    except (KeyError, IndexError, TypeError, InvalidInputError) as exc:
-        raise ConfigError(f"[type1]: cannot read the design options ({exc})") from exc
-    return box, opts
 
 
 @dataclass(frozen=True)
@@ -774,48 +753,98 @@ def _map_entry(d, required: float) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def _uncertainty_from_config(ctx) -> UncertaintySet:
-    cfg = ctx.config["type2"]
-    try:
-        intervals = {"x_i": tuple(cfg["x_i"]), "y_i": tuple(cfg["y_i"])}
-    except (KeyError, TypeError) as exc:
-        raise ConfigError(f"[type2]: x_i and y_i must be [low, high] in metres ({exc})") from exc
-    ref = ctx.reference
-    nominal = None
-    if ref.curve.degree == 3 and isinstance(ref.time_law, FixedDuration):
-        nominal = nominal_parameters(ref.curve, duration=ref.duration)
-    label = (
-        f"start point x_i in [{intervals['x_i'][0]:g}, {intervals['x_i'][1]:g}] m, "
-        f"y_i in [{intervals['y_i'][0]:g}, {intervals['y_i'][1]:g}] m"
-    )
-    if nominal is None:
-        return UncertaintySet(intervals, label=label)
-    return UncertaintySet(intervals, nominal=nominal, label=label)
+@dataclass(frozen=True)
+class Type2Result:
+    """The type-2 section of the study: designs, robustness study and feasibility map.
+
+    Attributes
+    ----------
+    uncertainty : UncertaintySet
+        The path family of ``[type2]``.
+    n_grid : int
+        Points per uncertain parameter of the sampled family.
+    designs : FamilyDesigns
+        The three fuzzy designs with one shared objective.
+    entry : dict
+        The ``designs.type2`` entry of ``results.json`` (with the IT2 fields: footprint
+        bounds, matching condition, ratio bounds, independent check, certified region).
+    controller : IT2PDCController or None
+        The certified type-2 controller when ``type2`` is in ``[controllers] names``.
+    controller_info : dict or None
+        The design fields added to its ``controllers`` entry of ``results.json``.
+    study : RobustnessResult
+    feasibility : FeasibilityMap
+    summary : dict
+        `FamilyDesigns.summary` (with the best decay rates of the map's factor 1).
+    envelopes : dict
+        Family label to the min-max envelope of ``v_R(t)``, ``omega_R(t)`` (the paper's
+        heading and handle families and the studied one, 7 points per parameter).
+    nominal_sample : fuzzypdc.robot.paths.ReferenceSample
+        The studied reference at 401 times.
+    pole_radius : float or None  [1/s]
+        Radius of the shared pole disc (None: none).
+    fastest_poles : dict
+        Design to the largest modulus of its local poles [1/s].
+    timings : dict
+        Seconds: ``designs``, ``design_steps``, ``study``, ``feasibility_map``, ``total``.
+    """
+
+    uncertainty: UncertaintySet
+    n_grid: int
+    designs: FamilyDesigns
+    entry: dict
+    controller: IT2PDCController | None
+    controller_info: dict | None
+    study: RobustnessResult
+    feasibility: FeasibilityMap
+    summary: dict
+    envelopes: dict
+    nominal_sample: object
+    pole_radius: float | None
+    fastest_poles: dict
+    timings: dict
+
+    @property
+    def design(self):
+        """The type-2 design (`fuzzypdc.synthesis.it2.IT2Design`)."""
+        return self.designs.designs["type2"]
+
+    @property
+    def model(self) -> IT2TSModel:
+        """The IT2 T-S model on the family's outer bounds."""
+        return self.designs.models["type2"]
+
+    def results(self) -> dict:
+        """The ``robustness`` block of ``results.json`` (without the report's closing note)."""
+        return {
+            "uncertainty": self.uncertainty.to_dict(),
+            "designs": self.summary,
+            "shared_objective": _jsonable(self.designs.options),
+            "study": self.study.to_dict(),
+            "feasibility_map": self.feasibility.to_dict(),
+            "timings": self.timings,
+        }
 
 
-def robustness_section(
-    ctx,
+def type2_robustness(
+    config: dict,
+    setup,
     *,
     factors=DEFAULT_FACTORS,
     pole_radius: float | None = DEFAULT_POLE_RADIUS,
     max_decay: bool = True,
     map_type1: bool = False,
-):
-    """The type-2 design, the robustness study and the feasibility map, as report sections.
-
-    Adds ``ctx.results["designs"]["type2"]`` (with the IT2 fields: footprint bounds, the
-    matching condition and its theorem, ratio bounds), ``ctx.results["robustness"]`` (designs,
-    distributions, certified-region exits, comparison, verdict, feasibility map, timings),
-    registers the IT2 controller as ``ctx.controllers["type2"]`` when it is configured and
-    certified, and returns a list of `fuzzypdc.report.html.Section`.
+) -> Type2Result:
+    """The type-2 design, the robustness study and the feasibility map of a study.
 
     Parameters
     ----------
-    ctx : fuzzypdc.study.runner.StudyContext
-        Uses ``config["type1"]`` (shared objective and error box), ``config["type2"]``
-        (``x_i``, ``y_i``, ``n_grid``, ``weight_m``), ``config["robustness"]`` (``n_paths``,
-        ``n_errors``, ``seed``), ``config["classical"]``, ``reference``, ``robot``, ``e0``,
-        ``dt``.
+    config : dict
+        Uses ``[type1]`` (shared objective and error box), ``[type2]`` (``x_i``, ``y_i``,
+        ``n_grid``, ``weight_m``), ``[robustness]`` (``n_paths``, ``n_errors``, ``seed``),
+        ``[classical]`` and ``[controllers] names``.
+    setup : fuzzypdc.study.setup.StudySetup
+        Uses ``reference``, ``robot``, ``e0``, ``dt``.
     factors : sequence of float, keyword-only
         Scale factors of the feasibility map (default `DEFAULT_FACTORS`).
     pole_radius : float or None, keyword-only
@@ -827,24 +856,16 @@ def robustness_section(
 
     Returns
     -------
-    list of fuzzypdc.report.html.Section
+    Type2Result
     """
-    from fuzzypdc.report.html import Section, Table
-    from fuzzypdc.report.plots.type2 import (
-        plot_envelopes,
-        plot_feasibility_map,
-        plot_it2_memberships,
-        plot_metric_boxes,
-    )
-
     t_all = time.perf_counter()
-    cfg2, cfgr = ctx.config["type2"], ctx.config["robustness"]
-    box, options = type1_options_from_config(ctx.config["type1"])
-    uncertainty = _uncertainty_from_config(ctx)
+    cfg2, cfgr = config["type2"], config["robustness"]
+    box, options = type1_options_from_config(config["type1"])
+    uncertainty = uncertainty_from_config(config, setup.reference)
     fd = design_family_controllers(
-        ctx.reference,
+        setup.reference,
         uncertainty,
-        e0=ctx.e0,
+        e0=setup.e0,
         box=box,
         options=options,
         n_grid=int(cfg2["n_grid"]),
@@ -857,48 +878,18 @@ def robustness_section(
         ),
         pole_radius=pole_radius,
     )
-    d2 = fd.designs["type2"]
-    model2 = fd.models["type2"]
-    entry = d2.summary()
-    entry["max_decay_rate"] = fd.max_decay.get("type2")
-    entry["uncertainty"] = uncertainty.to_dict()
-    entry["n_grid"] = int(cfg2["n_grid"])
-    entry["outer_extremes"] = fd.outer
-    entry["box"] = box.tolist()
-    if d2.certified:
-        cert, ratio = certify_it2(d2, model2)
-        entry["independent_check"] = {"lmi": cert.passed, "ratio": ratio.passed}
-        region = certified_region(d2.P, box)
-        entry["certified_region"] = {
-            "level": region.level,
-            "binding_state": region.binding,
-            "semi_axes": region.semi_axes().tolist(),
-        }
-        entry["certified_for_start"] = bool(region.contains(ctx.e0))
-        entry["poles"] = closed_loop_poles(model2.outer, d2.F).summary()
-        ref_ok = _reference_inside(ctx.reference, model2.outer)
-        entry["reference_inside_outer_bounds"] = ref_ok
-        if "type2" in ctx.config["controllers"]["names"]:
-            ctx.controllers["type2"] = fd.controller("type2", label="type2")
-            ctx.extra.setdefault("controller_info", {})["type2"] = {
-                "design": "type2",
-                "certified_design": True,
-                "certified_for_start": bool(region.contains(ctx.e0)) and ref_ok,
-                "matching_condition": d2.matching,
-            }
-    ctx.results.setdefault("designs", {})["type2"] = entry
-    ctx.designs["type2"] = d2
+    entry, controller, info = _type2_entry(config, setup, fd, uncertainty, box)
     t_design = time.perf_counter() - t_all
 
-    classical = ClassicalController(**ctx.config.get("classical", {}))
+    classical = ClassicalController(**config.get("classical", {}))
     t0 = time.perf_counter()
     rr = robustness_study(
         fd,
         n_paths=int(cfgr["n_paths"]),
         n_errors=int(cfgr["n_errors"]),
         seed=int(cfgr["seed"]),
-        robot=ctx.robot,
-        dt=ctx.dt,
+        robot=setup.robot,
+        dt=setup.dt,
         classical=classical,
     )
     t_study = time.perf_counter() - t0
@@ -921,244 +912,69 @@ def robustness_section(
             if r["factor"] == 1.0:
                 fd.max_decay["type2"] = r["type2"]["best_decay"]
         entry["max_decay_rate"] = fd.max_decay.get("type2")
-    ctx.results["robustness"] = {
-        "uncertainty": uncertainty.to_dict(),
-        "designs": fd.summary(),
-        "shared_objective": _jsonable(fd.options),
-        "study": rr.to_dict(),
-        "feasibility_map": fmap.to_dict(),
-        "timings": {
-            "designs": t_design,
-            "design_steps": fd.timings,
-            "study": t_study,
-            "feasibility_map": t_map,
-            "total": time.perf_counter() - t_all,
-        },
+    summary = fd.summary()
+    timings = {
+        "designs": t_design,
+        "design_steps": fd.timings,
+        "study": t_study,
+        "feasibility_map": t_map,
+        "total": time.perf_counter() - t_all,
     }
-
-    # -- figures -------------------------------------------------------------------------
     envelopes = {}
     for key in ("headings", "handles"):
         envelopes[PAPER_FAMILIES[key].label] = PAPER_FAMILIES[key].family(n_grid=7).envelope()
     envelopes[uncertainty.label] = uncertainty.family(n_grid=7).envelope()
-    nominal_sample = ctx.reference.sample(np.linspace(0, ctx.reference.duration, 401))
-    figs_design = [
-        ctx.figure(
-            plot_envelopes(envelopes, nominal=nominal_sample),
-            "type2_uncertainty_profiles",
-            "Uncertainty profiles: pointwise min-max envelopes of v_R(t) and omega_R(t) over "
-            "each family (7 points per uncertain parameter), the studied path in black.",
-        ),
-        ctx.figure(
-            plot_it2_memberships(model2),
-            "type2_memberships",
-            "Interval type-2 memberships of the moving premises (the paper's 'E' and 'F'): "
-            "lower and upper grades with the footprint shaded, the plant's exact outer-bound "
-            "grade dashed.",
-        ),
-    ]
-    figs_study = [
-        ctx.figure(
-            plot_metric_boxes(rr.metrics, STUDY_METRICS, controllers=rr.controllers),
-            "robustness_boxplots",
-            f"Distributions over {rr.n_paths} random paths of the family x {rr.n_errors} "
-            "initial errors (box: quartiles, whiskers: 5-95 %).",
-        ),
-        ctx.figure(
-            plot_feasibility_map(fmap),
-            "type2_feasibility_map",
-            "Best certified decay rate as the start-point box grows about its centre "
-            "(hollow markers: not certified / infeasible).",
-        ),
-    ]
-
-    # -- tables --------------------------------------------------------------------------
-    summ = fd.summary()
-    design_rows = [
-        [
-            name,
-            s["condition"],
-            s["objective"],
-            "yes" if s["certified"] else f"no ({s['status']})",
-            s["cost_bound"],
-            s["max_decay_rate"],
-            s.get("e0_in_certified_region"),
-            f"[{s['premise_bounds'][0][0]:.4g}, {s['premise_bounds'][0][1]:.4g}]",
-            f"[{s['premise_bounds'][1][0]:.4g}, {s['premise_bounds'][1][1]:.4g}]",
-        ]
-        for name, s in summ.items()
-    ]
-    t_designs = ctx.table(
-        Table(
-            "Designs of the robustness study (one shared objective)",
-            [
-                "design",
-                "condition",
-                "objective",
-                "certified",
-                "cost bound",
-                "best decay rate [1/s]",
-                "e0 in certified region",
-                "omega_R bounds [rad/s]",
-                "v_R sinc bounds [m/s]",
-            ],
-            design_rows,
-        ),
-        "type2_designs",
-    )
-    study_rows = []
-    for c in rr.controllers:
-        reg = rr.region[c]
-        tout = reg["time_outside"]
-        study_rows.append(
-            [
-                c,
-                rr.median(c, "ise"),
-                rr.median(c, "iae"),
-                rr.median(c, "effort"),
-                rr.median(c, "tv_v"),
-                rr.median(c, "tv_omega"),
-                rr.median(c, "peak_wheel_acceleration"),
-                None if tout is None else tout["q50"],
-                None if reg["left"] is None else 100 * reg["left"],
-                None if reg["start_inside"] is None else 100 * reg["start_inside"],
-                None if reg["premise_outside"] is None else 100 * reg["premise_outside"],
-                100 * reg["box_left"],
-            ]
-        )
-    t_study_tab = ctx.table(
-        Table(
-            f"Robustness over {rr.n_paths} x {rr.n_errors} runs: medians, and certified-region "
-            "exits",
-            [
-                "controller",
-                "ISE",
-                "IAE",
-                "effort",
-                "TV(v) [m/s]",
-                "TV(omega) [rad/s]",
-                "peak wheel acc. [rad/s^2]",
-                "time outside certified [s]",
-                "runs leaving certified [%]",
-                "runs starting inside [%]",
-                "runs with premises outside bounds [%]",
-                "runs leaving error box [%]",
-            ],
-            study_rows,
-        ),
-        "robustness",
-    )
-    map_rows = []
-    with_t1 = any("type1-family" in r for r in fmap.rows)
-    for r in fmap.rows:
-        iv = r["intervals"]
-        row = [
-            r["factor"],
-            f"[{iv['x_i'][0]:.3g}, {iv['x_i'][1]:.3g}] x [{iv['y_i'][0]:.3g}, {iv['y_i'][1]:.3g}]"
-            if "x_i" in iv and "y_i" in iv
-            else str(iv),
-            "cusp" if r["cusp"] else f"[{r['omega_R'][0]:.4g}, {r['omega_R'][1]:.4g}]",
-            "yes" if r["type2"]["feasible"] else f"no ({r['type2']['status']})",
-            r["type2"]["best_decay"],
-        ]
-        if with_t1:
-            t1 = r.get("type1-family", {})
-            row += [
-                "yes" if t1.get("feasible") else f"no ({t1.get('status')})",
-                t1.get("best_decay"),
-            ]
-        map_rows.append(row)
-    header = [
-        "factor",
-        "start-point box [m]",
-        "omega_R range [rad/s]",
-        "type-2 feasible",
-        "type-2 best decay [1/s]",
-    ] + (["type-1 family feasible", "type-1 family best decay [1/s]"] if with_t1 else [])
-    t_map_tab = ctx.table(
-        Table(
-            "Feasibility map: the start-point box scaled about its centre (required decay rate "
-            f"{fmap.required_decay:g} 1/s)",
-            header,
-            map_rows,
-        ),
-        "type2_feasibility",
+    return Type2Result(
+        uncertainty=uncertainty,
+        n_grid=int(cfg2["n_grid"]),
+        designs=fd,
+        entry=entry,
+        controller=controller,
+        controller_info=info,
+        study=rr,
+        feasibility=fmap,
+        summary=summary,
+        envelopes=envelopes,
+        nominal_sample=setup.reference.sample(np.linspace(0, setup.reference.duration, 401)),
+        pole_radius=pole_radius,
+        fastest_poles=_fastest_poles(fd),
+        timings=timings,
     )
 
-    verdict_text = _closing_note(rr)
-    fp = model2.footprint()
-    foot = "; ".join(
-        f"{p['name']}: a in [{p['a_min']:.4g}, {p['a_max']:.4g}], b in [{p['b_min']:.4g}, "
-        f"{p['b_max']:.4g}]"
-        for p in fp
-        if not p["type1"]
-    )
-    rho = d2.ratio.rho if d2.ratio is not None else None
-    design_par = (
-        f"The family: {uncertainty.label}, the rest of the path as the studied one, sampled on "
-        f"{int(cfg2['n_grid'])} points per parameter; outer bounds refined over the continuous "
-        f"box. Footprint of the moving premises: {foot}. Vertex matrices on the outer bounds "
-        "(exact for every path of the family); the plant's exact grade on those bounds lies "
-        "inside the footprint (proved in fuzzypdc.synthesis.it2 and tested). The controller blends "
-        f"normalised lower and upper firing strengths with m = {fd.weight_m:g}. "
-        f"Certificate: {d2.matching} (imperfect premise matching, Lam and Narimani 2009; Lam "
-        "and Seneviratne 2008): Gamma_ij - Y_i < 0 for all i, j and the "
-        f"{d2.relaxation} conditions on T_ij = rho_j Gamma_ij + (1 - rho_j) Y_i, valid because "
-        "the controller's weights satisfy k_j >= rho_j w_j"
-        + (f" with rho_j in [{rho.min():.3f}, {rho.max():.3f}]" if rho is not None else "")
-        + f". Status: {d2.status}; {d2.message}"
-    )
-    shared = (
-        f"All three fuzzy designs use the study's type-1 objective ({options.get('objective')}, "
-        f"conditions {fd.options['conditions']}"
-        + (f", decay rate {options['decay_rate']:g} 1/s" if "decay_rate" in options else "")
-        + ")"
-        + (
-            f" and the same pole disc |s| <= {pole_radius:g} 1/s for the local loops (without "
-            "it the type-2 cost optimum uses e_x gains of several thousand 1/s, which neither "
-            "a robot's motors nor RK4 at this step follow); fastest local pole of each design: "
-            + ", ".join(f"{n} {v:.3g} 1/s" for n, v in _fastest_poles(fd).items())
-            if pole_radius is not None
-            else ""
-        )
-        + ". Each is solved as stated and, if that answer is not certified, again in the state "
-        "scaled by the error box (conditioning only), and checked unscaled with numpy. The nominal "
-        "type-1 design is certified only for the nominal path's premise ranges: on the family "
-        "its premises leave its bounds, which the region columns count."
-    )
-    sections = [
-        Section(
-            "Interval type-2 design for a family of paths",
-            paragraphs=[design_par, shared],
-            tables=[t_designs],
-            figures=figs_design,
-        ),
-        Section(
-            "Robustness over the path family",
-            verdict=verdict_text,
-            paragraphs=[
-                f"{rr.n_paths} paths drawn uniformly (seed {rr.seed}) from the start-point box "
-                f"and {rr.n_errors} initial errors each (the paper's e0 and seeded draws in half "
-                "the error box), simulated in one batched call per controller with RK4 at "
-                f"dt = {ctx.dt:g} s. A run is outside its certified region when V = e' P e "
-                "exceeds the level of the largest level set inside the error box, or when a "
-                "premise leaves the bounds of the controller's T-S model; the classical "
-                "controller has no certificate, only the error-box column applies to it.",
-                "Caveat: a cost bound from the single initial error e0 does not pin the gains "
-                "down in directions e0 does not excite, so designs with the same certified "
-                "bound can differ in gains, and the effort and smoothness columns describe the "
-                "solutions the solver returned as much as the method (the pole disc bounds "
-                "them). The runs cluster by initial error, so a median can fall between two "
-                "clusters; the paired rates in the verdict (same path, same e0) are the more "
-                "robust comparison.",
-                f"Study {t_study:.1f} s, feasibility map {t_map:.1f} s, designs {t_design:.1f} s.",
-            ],
-            tables=[t_study_tab, t_map_tab],
-            figures=figs_study,
-        ),
-    ]
-    ctx.results["robustness"]["closing_note"] = verdict_text
-    return sections
+
+def _type2_entry(config, setup, fd: FamilyDesigns, uncertainty, box):
+    """The ``designs.type2`` entry, and the controller with its info when it is configured."""
+    d2 = fd.designs["type2"]
+    model2 = fd.models["type2"]
+    entry = d2.summary()
+    entry["max_decay_rate"] = fd.max_decay.get("type2")
+    entry["uncertainty"] = uncertainty.to_dict()
+    entry["n_grid"] = int(config["type2"]["n_grid"])
+    entry["outer_extremes"] = fd.outer
+    entry["box"] = box.tolist()
+    controller = info = None
+    if d2.certified:
+        cert, ratio = certify_it2(d2, model2)
+        entry["independent_check"] = {"lmi": cert.passed, "ratio": ratio.passed}
+        region = certified_region(d2.P, box)
+        entry["certified_region"] = {
+            "level": region.level,
+            "binding_state": region.binding,
+            "semi_axes": region.semi_axes().tolist(),
+        }
+        entry["certified_for_start"] = bool(region.contains(setup.e0))
+        entry["poles"] = closed_loop_poles(model2.outer, d2.F).summary()
+        ref_ok = _reference_inside(setup.reference, model2.outer)
+        entry["reference_inside_outer_bounds"] = ref_ok
+        if "type2" in config["controllers"]["names"]:
+            controller = fd.controller("type2", label="type2")
+            info = {
+                "design": "type2",
+                "certified_design": True,
+                "certified_for_start": bool(region.contains(setup.e0)) and ref_ok,
+                "matching_condition": d2.matching,
+            }
+    return entry, controller, info
 
 
 def _fastest_poles(fd: FamilyDesigns) -> dict:
@@ -1177,63 +993,6 @@ def _reference_inside(reference, outer: TSModel) -> bool:
         s["omega_R_min"] >= outer.low[0] - 1e-9
         and s["omega_R_max"] <= outer.high[0] + 1e-9
         and s["v_R_max"] <= outer.high[1] + 1e-9
-    )
-
-
-_LABELS = {
-    "ise": "ISE",
-    "iae": "IAE",
-    "effort": "control effort",
-    "tv_v": "TV(v)",
-    "tv_omega": "TV(omega)",
-    "peak_wheel_acceleration": "peak wheel acceleration",
-    "settling_time": "settling time",
-    "time_outside_certified": "time outside the certified region",
-}
-
-
-def _closing_note(rr: RobustnessResult) -> str:
-    """The closing statement: does type-2 beat both type-1 designs and the classical one?"""
-    if "type2" not in rr.controllers:
-        return "No certified type-2 design, so the comparison could not be made."
-    comp = rr.comparison("type2")
-    v = rr.verdict("type2")
-    others = [c for c in rr.controllers if c != "type2"]
-    parts = []
-    for m in STUDY_METRICS:
-        med = comp[m]["median"]
-        if med["type2"] is None:
-            continue
-        vals = ", ".join(f"{c} {med[c]:.4g}" for c in others if med[c] is not None)
-        parts.append(f"{_LABELS[m]}: type2 {med['type2']:.4g} vs {vals}")
-    everyone = all(
-        all(comp[m].get("target_beats", {}).get(c) for c in others)
-        for m in ("ise", "effort", "tv_v", "tv_omega")
-        if comp[m]["median"]["type2"] is not None
-    )
-    head = (
-        "Type-2 beats both type-1 designs and the classical controller on this family"
-        if everyone
-        else "Type-2 does not beat every other controller on this family"
-    )
-    wins = ", ".join(_LABELS[m] for m in v["beats_all_on"]) or "none of the metrics"
-    losses = "; ".join(
-        f"{_LABELS[m]} (behind {', '.join(cs)})" for m, cs in v["does_not_beat"].items() if cs
-    )
-    paired = []
-    for m in ("ise", "effort", "tv_v", "tv_omega", "peak_wheel_acceleration"):
-        rates = comp[m].get("paired_win_rate", {})
-        txt = ", ".join(f"{100 * r:.0f} % vs {c}" for c, r in rates.items() if r is not None)
-        if txt:
-            paired.append(f"{_LABELS[m]} {txt}")
-    return (
-        f"{head}: lower median than all of them on {wins}"
-        + (f"; not on {losses}" if losses else "")
-        + ". Medians: "
-        + "; ".join(parts)
-        + ". Runs (same path and e0) where type-2 is lower: "
-        + "; ".join(paired)
-        + "."
     )
 
 

@@ -39,7 +39,7 @@ def run(args) -> int:
     from fuzzypdc.io import to_jsonable
     from fuzzypdc.robot.design import design_type1, options_from_config
     from fuzzypdc.study.config import load_config
-    from fuzzypdc.study.runner import build_reference, initial_error
+    from fuzzypdc.study.setup import build_reference, initial_error
 
     config = load_config(args.config)
     if args.path:

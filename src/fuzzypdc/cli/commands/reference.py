@@ -27,7 +27,7 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from fuzzypdc.study.config import load_config
-    from fuzzypdc.study.runner import build_reference
+    from fuzzypdc.study.setup import build_reference
 
     config = load_config(args.config)
     if args.path is not None:

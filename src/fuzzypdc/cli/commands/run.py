@@ -29,8 +29,8 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from fuzzypdc.io import to_jsonable
+    from fuzzypdc.report.study import run_study
     from fuzzypdc.study.config import load_config
-    from fuzzypdc.study.runner import run_study
 
     config = load_config(args.config)
     results = run_study(config, args.out, force=args.force, quiet=args.quiet or args.json)

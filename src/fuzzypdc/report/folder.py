@@ -1,0 +1,35 @@
+"""The report folder being written: figures as PNG and SVG, tables as CSV beside the page."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fuzzypdc.report.html import Figure, Table, write_csv
+
+__all__ = ["ReportFolder"]
+
+
+class ReportFolder:
+    """Save figures and tables of the report into ``path`` and return what the page links.
+
+    Parameters
+    ----------
+    path : path-like
+        The (temporary) report folder.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def figure(self, fig, stem: str, caption: str) -> Figure:
+        """Save a matplotlib figure as ``stem.png`` and ``stem.svg``; return its `Figure`."""
+        from fuzzypdc.report.plots.study import save_figure
+
+        save_figure(fig, self.path / stem)
+        return Figure(png=Path(stem + ".png"), caption=caption)
+
+    def table(self, table: Table, stem: str) -> Table:
+        """Write ``table`` as ``stem.csv`` and link it from the page."""
+        write_csv(table, self.path / f"{stem}.csv")
+        table.csv_name = stem
+        return table

@@ -1,0 +1,145 @@
+"""Report section: the paper's numbers against this run's, and the verdict on its claim."""
+
+from __future__ import annotations
+
+from fuzzypdc.report.folder import ReportFolder
+from fuzzypdc.report.html import Section, Table
+from fuzzypdc.study.sections import ChecksResult
+
+__all__ = ["checks_report", "claim_text", "pole_rows"]
+
+
+def checks_report(result: ChecksResult, folder: ReportFolder) -> Section:
+    """Reference extremes, the printed matrices, the pole ranges and the closed-loop poles."""
+    paper, ours = result.reference["paper"], result.reference["ours"]
+    tables = [
+        folder.table(
+            Table(
+                "Reference extremes: the paper's sampled values (path (a)) and "
+                "the exact ones of the studied path",
+                ["quantity", "paper", "fuzzypdc"],
+                [
+                    ["v_R min [m/s]", paper["v_R_min"], ours["v_R_min"]],
+                    ["v_R max [m/s]", paper["v_R_max"], ours["v_R_max"]],
+                    ["max |omega_R| [rad/s]", paper["omega_R_max_abs"], ours["omega_R_max_abs"]],
+                ],
+            ),
+            "check_reference",
+        )
+    ]
+    paragraphs = [
+        "The paper's speed extremes are read off a sampled profile; ours come from the exact "
+        "derivative of the Bezier curve, refined to 1e-9. The small gap is the sampling.",
+        "Departures from the paper (SPEC section 10): the lateral error dynamics use v_R "
+        "sin(e_theta); the state matrix has A[3,3] = 0, A[2,1] = -omega_R and A[2,3] = v_R "
+        "sinc(e_theta); the input matrix is B = [[-1, e_y], [0, -e_x], [0, -1]]; the classical "
+        "gains are k_1 = k_3 = 2 zeta omega_n, k_2 = g |v_R|; the membership formulas and the "
+        "rule-sum index are corrected. The paper's initial heading error '-6' is read as "
+        "-6 degrees: -6 rad lies outside |e_theta| <= pi/2, where the model is exact.",
+    ]
+    if result.paper_matrices is not None:
+        tables.append(
+            folder.table(
+                Table(
+                    "The paper's printed P, F_1 and F_16 on our model: is the local loop of "
+                    "that rule stable, and does V = e' P e decrease along it "
+                    "(lambda_max of A_cl' P + P A_cl < 0)?",
+                    [
+                        "matrices",
+                        "P > 0",
+                        "gain",
+                        "our rule",
+                        "sign convention",
+                        "local loop stable",
+                        "max Re(eig)",
+                        "lambda_max(A'P + PA)",
+                        "Lyapunov test",
+                    ],
+                    [list(r.values()) for r in result.paper_matrices],
+                ),
+                "check_paper_matrices",
+            )
+        )
+        paragraphs.append(
+            "Only two of the sixteen gains are printed, so the paper's design cannot be "
+            "certified as a whole; the table tests what can be tested, under both sign "
+            "conventions. The paper's rule 1 takes every premise at its upper bound (our rule "
+            "15), its rule 16 every premise at its lower bound (our rule 0)."
+        )
+    rows = pole_rows(result)
+    if rows:
+        tables.append(
+            folder.table(
+                Table(
+                    "Local closed-loop poles: the paper's ranges and ours",
+                    ["design", "paper Re range", "our Re range", "paper damping", "our damping"],
+                    rows,
+                ),
+                "check_poles",
+            )
+        )
+    figures = []
+    if result.analyses:
+        from fuzzypdc.report.plots.study import plot_poles
+
+        figures.append(
+            folder.figure(
+                plot_poles(
+                    result.analyses, title="location of the closed-loop poles, type-1 and type-2"
+                ),
+                "poles_type1_type2",
+                "Local loops A_i - B_i F_i (red) and every pair A_i - B_i F_j (grey) of the type-1 "
+                "tracking design and of the type-2 design (on the family's outer bounds), the "
+                "paper's 'location of roots' figures.",
+            )
+        )
+    return Section(
+        "Checked against the paper",
+        verdict=claim_text(result.claim),
+        paragraphs=paragraphs,
+        tables=tables,
+        figures=figures,
+    )
+
+
+def pole_rows(result: ChecksResult) -> list:
+    """Rows ``[design, paper Re range, our Re range, paper damping, our damping]`` as text.
+
+    Also the ``checks.poles`` of ``results.json``.
+    """
+    rows = []
+    for p in result.poles:
+        lo, hi = p["real_range"]
+        zl, zh = p["damping_range"]
+        paper_re, paper_z = p["paper_real_parts"], p["paper_damping"]
+        rows.append(
+            [
+                p["design"],
+                f"[{paper_re[0]}, {paper_re[1]}]",
+                f"[{lo:.4g}, {hi:.4g}]",
+                "-" if paper_z is None else f"[{paper_z[0]}, {paper_z[1]}]",
+                f"[{zl:.3g}, {zh:.3g}]",
+            ]
+        )
+    return rows
+
+
+def claim_text(ranking: dict) -> str:
+    """The verdict on the paper's claim 'type-2 beats type-1 beats classical'.
+
+    Parameters
+    ----------
+    ranking : dict
+        `fuzzypdc.study.sections.claim_ranking`.
+    """
+    have = list(ranking["metrics"])
+    if "order_ise" not in ranking:
+        return "Not enough controllers simulated to judge the paper's claim."
+    order_ise, order_smooth = ranking["order_ise"], ranking["order_smoothness"]
+    return (
+        f"On the studied path from the initial error, ISE ranks {' < '.join(order_ise)} "
+        f"and smoothness (total variation of v plus omega) ranks "
+        f"{' < '.join(order_smooth)}. The paper's claim ({' better than '.join(have)}) "
+        f"{'holds' if ranking['holds_ise'] else 'does not hold'} on ISE and "
+        f"{'holds' if ranking['holds_smoothness'] else 'does not hold'} on smoothness."
+    )
