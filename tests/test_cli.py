@@ -110,3 +110,21 @@ def test_unknown_controller_name_is_refused_before_any_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "'type-1'" in err and "type1" in err
     assert not out.exists()
+
+
+def test_setup_horizon_is_a_whole_number_of_steps_covering_the_path():
+    """The fastest time law's duration is no multiple of dt; the horizon rounds up to one."""
+    import copy
+
+    from fuzzypdc.study.config import DEFAULT_CONFIG
+    from fuzzypdc.study.setup import build_reference, study_setup
+
+    config = copy.deepcopy(DEFAULT_CONFIG)
+    config["time_law"]["kind"] = "fastest"
+    config["simulation"]["dt"] = 0.004
+    setup = study_setup(config)
+    duration = build_reference(config).duration
+    steps = setup.t_final / setup.dt
+    assert steps == pytest.approx(round(steps), abs=1e-9)
+    assert duration <= setup.t_final + 1e-12 < duration + setup.dt
+    assert setup.e0[2] == pytest.approx(np.deg2rad(config["simulation"]["e0_theta_deg"]))

@@ -9,17 +9,20 @@ missing the browser test fails and says so.
 
 from __future__ import annotations
 
+import ast
 import base64
 import json
 import os
 import select
 import shutil
 import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
 
+import fuzzypdc
 from fuzzypdc.cli import main
 from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.report.schema import load_schema, validate_results
@@ -122,6 +125,57 @@ def test_extra_blocks_are_allowed(report):
     results = json.loads((report / "results.json").read_text(encoding="utf-8"))
     results["robustness"] = {"anything": [1, 2, 3]}
     validate_results(results)
+
+
+def test_verdicts_of_results_json_are_the_report_s(report):
+    results = json.loads((report / "results.json").read_text(encoding="utf-8"))
+    page = (report / "report.html").read_text(encoding="utf-8")
+    claim = results["checks"]["claim"]
+    assert f'<p class="verdict">{claim["text"]}</p>' in page
+    assert claim["text"].startswith("Not enough controllers")  # only the classical one ran
+    assert "robustness" not in results  # type2 is not configured
+
+
+# ------------------------------------------------------------------------- layering
+
+#: Packages the study layer must not import (it computes; the report renders).
+FORBIDDEN_IN_STUDY = ("fuzzypdc.report", "fuzzypdc.cli", "matplotlib")
+
+
+def _imported_modules(path: Path) -> set:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+    return names
+
+
+def test_study_modules_import_neither_report_nor_matplotlib():
+    study = Path(fuzzypdc.__file__).parent / "study"
+    files = sorted(study.glob("*.py"))
+    assert len(files) > 5, f"found only {files} in {study}"
+    bad = {
+        f.name: sorted(m for m in _imported_modules(f) if m.startswith(FORBIDDEN_IN_STUDY))
+        for f in files
+    }
+    bad = {k: v for k, v in bad.items() if v}
+    assert not bad, f"fuzzypdc.study imports the report layer or matplotlib: {bad}"
+
+
+def test_computing_the_study_loads_no_report_code():
+    """At run time too (an indirect import through another package counts)."""
+    code = (
+        "import sys\n"
+        "import fuzzypdc.study.runner, fuzzypdc.study.setup, fuzzypdc.study.robustness\n"
+        f"print([m for m in sys.modules if m.startswith({FORBIDDEN_IN_STUDY!r})])"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    ).stdout
+    assert out.strip() == "[]", out
 
 
 # ------------------------------------------------------------------------- report folder

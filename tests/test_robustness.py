@@ -1,4 +1,4 @@
-"""Tests of the robustness study, the feasibility map and the report section (small sizes)."""
+"""Tests of the robustness study, the feasibility map and its report sections (small sizes)."""
 
 import copy
 import json
@@ -6,9 +6,11 @@ import json
 import numpy as np
 import pytest
 
+from fuzzypdc.report.folder import ReportFolder
 from fuzzypdc.report.html import Section
+from fuzzypdc.report.sections.type2 import closing_note, type2_report
+from fuzzypdc.robot.controllers.it2pdc import IT2PDCController
 from fuzzypdc.robot.family import PAPER_FAMILIES
-from fuzzypdc.robot.kinematics import DifferentialDrive
 from fuzzypdc.robot.paths import Reference, paper_path
 from fuzzypdc.study.config import DEFAULT_CONFIG
 from fuzzypdc.study.robustness import (
@@ -16,11 +18,10 @@ from fuzzypdc.study.robustness import (
     design_family_controllers,
     feasibility_map,
     initial_errors,
-    robustness_section,
     robustness_study,
-    type1_options_from_config,
+    type2_robustness,
 )
-from fuzzypdc.study.runner import StudyContext
+from fuzzypdc.study.setup import study_setup, type1_options_from_config
 
 BOX = np.array([0.2, 0.2, np.pi / 2])
 E0 = np.array([-0.1, -0.1, np.deg2rad(-6.0)])
@@ -133,33 +134,61 @@ def test_type1_options_from_config_reads_degrees_and_weights():
         assert opts["Q"].shape == (3, 3) and opts["R"].shape == (2, 2)
 
 
-def test_section_adds_results_and_registers_the_controller(tmp_path):
+@pytest.fixture(scope="module")
+def small_study_config():
     config = copy.deepcopy(DEFAULT_CONFIG)
     config["type1"].update(objective="feasibility", decay_rate=0.2)
+    config["simulation"]["dt"] = 2e-3
     config["type2"]["n_grid"] = 3
     config["robustness"].update(n_paths=4, n_errors=2)
-    ref = Reference(paper_path("a"))
-    ctx = StudyContext(
-        config=config,
-        out=tmp_path,
-        reference=ref,
-        robot=DifferentialDrive(),
-        e0=E0,
-        dt=2e-3,
-        t_final=ref.duration,
-        progress=None,
+    return config
+
+
+@pytest.fixture(scope="module")
+def type2_result(small_study_config):
+    setup = study_setup(small_study_config)
+    return type2_robustness(
+        small_study_config, setup, factors=(), pole_radius=None, max_decay=False
     )
-    ctx.results["designs"] = {}
-    sections = robustness_section(ctx, factors=(), pole_radius=None, max_decay=False)
-    assert all(isinstance(s, Section) for s in sections)
-    entry = ctx.results["designs"]["type2"]
+
+
+def test_type2_section_computes_the_results_blocks_and_the_controller(type2_result):
+    entry = type2_result.entry
     for key in ("certified", "condition", "premise_bounds", "P", "F", "decay_rate", "footprint"):
         assert key in entry
     assert entry["certified"] and entry["independent_check"] == {"lmi": True, "ratio": True}
-    assert "type2" in ctx.controllers
-    rob = ctx.results["robustness"]
-    assert rob["study"]["n_runs"] == 8 and "closing_note" in rob
+    assert isinstance(type2_result.controller, IT2PDCController)
+    assert type2_result.controller_info["matching_condition"] == type2_result.design.matching
+    rob = type2_result.results()
+    assert rob["study"]["n_runs"] == 8 and rob["feasibility_map"]["rows"] == []
+    assert set(rob["designs"]) == {"type1-nominal", "type1-family", "type2"}
     json.dumps(rob)
-    assert (tmp_path / "robustness_boxplots.png").exists()
-    assert (tmp_path / "type2_feasibility.csv").exists()
-    assert rob["feasibility_map"]["rows"] == []
+
+
+def test_type2_section_leaves_out_the_controller_when_type2_is_not_simulated(
+    small_study_config,
+):
+    config = copy.deepcopy(small_study_config)
+    config["controllers"]["names"] = ["classical"]
+    config["robustness"].update(n_paths=1, n_errors=1)
+    result = type2_robustness(
+        config, study_setup(config), factors=(), pole_radius=None, max_decay=False
+    )
+    assert result.entry["certified"]
+    assert result.controller is None and result.controller_info is None
+
+
+def test_type2_report_writes_its_tables_and_figures(type2_result, small_study_config, tmp_path):
+    setup = study_setup(small_study_config)
+    sections = type2_report(type2_result, setup, ReportFolder(tmp_path))
+    assert [type(s) for s in sections] == [Section, Section]
+    design, robustness = sections
+    assert robustness.verdict == closing_note(type2_result.study)
+    assert robustness.verdict.startswith("Type-2 ")
+    # one designs row per fuzzy design, one study row per simulated controller
+    assert len(design.tables[0].rows) == 3
+    assert [r[0] for r in robustness.tables[0].rows] == list(type2_result.study.controllers)
+    for stem in ("robustness_boxplots", "type2_memberships", "type2_uncertainty_profiles"):
+        assert (tmp_path / f"{stem}.png").exists() and (tmp_path / f"{stem}.svg").exists()
+    for stem in ("type2_designs", "robustness", "type2_feasibility"):
+        assert (tmp_path / f"{stem}.csv").exists()
