@@ -38,9 +38,10 @@ from fuzzypdc.robot.family import (
 )
 from fuzzypdc.robot.kinematics import sinc
 from fuzzypdc.robot.metrics import tracking_metrics
+from fuzzypdc.robot.paths import ReferenceSample
 from fuzzypdc.robot.simulation import simulate
 from fuzzypdc.robot.tracking import check_box, robot_it2_model, robot_ts_model
-from fuzzypdc.study.setup import type1_options_from_config, uncertainty_from_config
+from fuzzypdc.study.setup import StudySetup, type1_options_from_config, uncertainty_from_config
 from fuzzypdc.synthesis import Disc, synthesize
 from fuzzypdc.synthesis.it2 import certify_it2, synthesize_it2
 from fuzzypdc.ts.analysis import certified_region, closed_loop_poles
@@ -799,7 +800,7 @@ class Type2Result:
     feasibility: FeasibilityMap
     summary: dict
     envelopes: dict
-    nominal_sample: object
+    nominal_sample: ReferenceSample
     pole_radius: float | None
     fastest_poles: dict
     timings: dict
@@ -828,7 +829,7 @@ class Type2Result:
 
 def type2_robustness(
     config: dict,
-    setup,
+    setup: StudySetup,
     *,
     factors=DEFAULT_FACTORS,
     pole_radius: float | None = DEFAULT_POLE_RADIUS,

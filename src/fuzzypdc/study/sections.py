@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from fuzzypdc.robot.metrics import metrics_summary, tracking_metrics
-from fuzzypdc.robot.paths import PAPER_PATHS, paper_path
+from fuzzypdc.robot.paths import PAPER_PATHS, ReferenceSample, paper_path
 from fuzzypdc.robot.simulation import simulate
+from fuzzypdc.study.compare import ComparisonResult
 from fuzzypdc.study.robustness import Type2Result, type2_robustness
 from fuzzypdc.study.setup import StudySetup, baseline_controllers
 
@@ -65,7 +66,7 @@ class ReferenceResult:
     """
 
     values: dict
-    sample: object
+    sample: ReferenceSample
     paper_curves: dict
 
 
@@ -209,7 +210,7 @@ class TrackingResult:
     simulations: dict
     entries: dict
     box: np.ndarray | None
-    sample: object
+    sample: ReferenceSample
 
     def best(self, metric: str = "ise") -> str:
         """The controller with the lowest ``metric``."""
@@ -282,7 +283,7 @@ class SuiteResult:
     names: list
     scenarios: list
     n_initial: int
-    comparison: object
+    comparison: ComparisonResult
     tuned: dict | None
     type1_record: dict | None
 
