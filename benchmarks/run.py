@@ -4,16 +4,21 @@ Usage::
 
     python benchmarks/run.py [--quick] [--out benchmarks/results/<name>.json]
 
-Groups: ``synthesis`` (first design and re-design of the 16-rule problem with new premise bounds
-or a new decay rate: the cvxpy back end compiled once and the conic back end, against a plain
-cvxpy rebuild; verdicts checked equal), ``type1`` (PDC evaluation against pyit2fls T1TSK,
-simpful Sugeno and plain numpy, outputs checked equal to 1e-9), ``simulation`` (fused RK4
-kernel against the numpy path and a pure-Python loop), ``sweep`` (designs per second over a grid of error boxes).
-``type2`` (IT2 PDC evaluation against pyit2fls IT2TSK with BMM type reduction, outputs checked
-equal to 1e-9).  Optional libraries
-(pyit2fls, simpful: the ``bench`` extra) are skipped with a note when missing.  ``--quick`` uses
-tiny sizes and few repeats (a CI smoke run, not a timed test: it never fails on a slow machine,
-only on wrong outputs or differing verdicts).
+Groups:
+
+- ``synthesis``: first design and re-design of the 16-rule problem (new premise bounds, new decay
+  rate) through the cvxpy back end compiled once and the conic back end, against a plain cvxpy
+  rebuild; verdicts checked equal.
+- ``type1``: PDC evaluation against pyit2fls T1TSK, simpful Sugeno and plain numpy, outputs
+  checked equal to 1e-9.
+- ``type2``: IT2 PDC evaluation against pyit2fls IT2TSK with BMM type reduction, outputs checked
+  equal to 1e-9.
+- ``simulation``: the fused RK4 kernel against the numpy path and a pure-Python loop.
+- ``sweep``: designs per second over a grid of error boxes.
+
+Optional libraries (pyit2fls, simpful: the ``bench`` extra) are skipped with a note when missing.
+``--quick`` uses tiny sizes and few repeats (a CI smoke run, not a timed test: it never fails on a
+slow machine, only on wrong outputs or differing verdicts).
 """
 
 from __future__ import annotations
