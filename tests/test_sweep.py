@@ -246,15 +246,40 @@ def test_raising_and_nonfinite_points_are_recorded_and_the_rest_finish(tmp_path)
 
 
 def test_a_dying_worker_has_its_point_rescheduled_on_the_pool(tmp_path):
+    """Each y-block has a point that kills its worker while a point of the same block is known
+    to be running on the other worker (blocked at a gate that never opens, on its first run).
+
+    The breakage terminates the other worker and fails every future in flight; the contract
+    (see `_execute`): what reached the parent is kept, the cut-off and queued points run again,
+    nothing finished runs twice.
+    """
     markers = tmp_path / "m"
     markers.mkdir()
-    spec = _toy_spec(die_at=0.5, marker_dir=str(markers))
+    spec = SweepSpec(
+        name="t",
+        point="toy",
+        grid={"y": GRID_Y, "x": GRID_X},  # y outer: each block of x holds its dying point
+        fixed={
+            "die_at": 0.5,
+            "die_when_blocked": True,
+            "block_above": 1.2,  # x = 1.5, after the dying point in each block
+            "block_times": 1,
+            "gate": str(tmp_path / "never"),
+            "marker_dir": str(markers),
+        },
+    )
     result = run_sweep(spec, tmp_path / "out.jsonl", n_workers=N_WORKERS, progress=False)
-    assert result.n_ok == len(result.records) == len(GRID_X) * len(GRID_Y)
-    assert len(list(markers.glob("died-*"))) == len(GRID_Y)  # it really died, once per y
-    counts = _markers(markers)
-    assert all(counts[_key(r["params"])] == 1 for r in result.records)
+    assert result.n_ok == len(result.records) == len(GRID_X) * len(GRID_Y), result.summary()
     assert sorted(_file_ids(tmp_path / "out.jsonl")) == sorted(r["id"] for r in result.records)
+    # It really died, once per y, each time while the blocked point was in flight ...
+    assert len(list(markers.glob("died-*"))) == len(GRID_Y)
+    assert _markers(markers, "blocked-") == {_key({"x": 1.5, "y": y}): 1 for y in GRID_Y}
+    # ... which was cut off and rescheduled; every point (dying and blocked ones included)
+    # finished exactly once: no result that reached the parent was lost and run again.
+    counts = _markers(markers)
+    assert {_key(r["params"]): counts.get(_key(r["params"])) for r in result.records} == {
+        _key(r["params"]): 1 for r in result.records
+    }
 
 
 def test_a_point_that_always_kills_its_worker_is_recorded_after_the_retries(tmp_path):

@@ -485,9 +485,10 @@ def run_sweep(
         appended and wins.
     retries : int
         Local pool: a point whose worker process died is run again, alone, up to ``retries``
-        times before it is recorded as ``"WorkerDied"``.  Dask: the ``retries`` of
-        ``Client.submit`` and, for ``"local"``, the scheduler's ``allowed-failures`` (a remote
-        scheduler uses its own setting).
+        times before it is recorded as ``"WorkerDied"``; points that were running on the other
+        workers at that moment are cut off and run again too (see `_execute`).  Dask: the
+        ``retries`` of ``Client.submit`` and, for ``"local"``, the scheduler's
+        ``allowed-failures`` (a remote scheduler uses its own setting).
     max_points : int, optional
         Run at most this many new points, then stop (the rest is left for a resume).
     progress : bool
@@ -588,13 +589,19 @@ def toy_point(
     nonfinite_above: float | None = None,
     die_at: float | None = None,
     die_times: int = 1,
+    die_when_blocked: bool = False,
+    block_above: float | None = None,
+    block_times: int | None = None,
+    gate: str | None = None,
+    gate_timeout: float = 60.0,
     marker_dir: str | None = None,
     sleep: float = 0.0,
 ) -> dict:
     """A synthetic point with a closed form, for tests, examples and timing the engine.
 
     It mimics a design: feasible inside the unit disc, ``x**2 + y**2 <= 1``, with the "decay
-    rate" ``1 - sqrt(x**2 + y**2)`` there (None outside).
+    rate" ``1 - sqrt(x**2 + y**2)`` there (None outside).  The other options stage failures and
+    schedules for tests, with files as the only shared state (the points run in other processes).
 
     Parameters
     ----------
@@ -609,6 +616,21 @@ def toy_point(
         executions; files ``died-...`` in ``marker_dir`` count them, so a later run succeeds.
     die_times : int
         See ``die_at``.
+    die_when_blocked : bool
+        With ``die_at``: before dying, wait until a point with the same ``y`` is blocked at the
+        gate (its ``blocked-...`` file is in ``marker_dir``), so that the death is known to
+        overlap a point running on another worker.
+    block_above : float, optional
+        When ``x > block_above``, wait until the file ``gate`` exists before computing; only on
+        the first ``block_times`` executions if given (counted by files
+        ``blocked-<x>_<y>-<pid>-<n>`` in ``marker_dir``, written when the wait starts).
+    block_times : int, optional
+        See ``block_above``; None blocks every execution.
+    gate : str, optional
+        Path of the gate file that ``block_above`` waits for.
+    gate_timeout : float  [s]
+        Longest wait for the gate (or, with ``die_when_blocked``, for a blocked point); then
+        `TimeoutError`, so that a staged schedule that did not happen fails instead of hanging.
     marker_dir : str, optional
         Write one file ``ran-<x>_<y>-<pid>-<ns>`` per execution (to count executions).
     sleep : float  [s]
@@ -621,14 +643,34 @@ def toy_point(
     """
     if sleep > 0:
         time.sleep(sleep)
+    needs_markers = (die_at is not None) or (block_above is not None and block_times is not None)
+    if needs_markers and marker_dir is None:
+        raise InvalidInputError(
+            "toy: die_at and block_times count executions in files; expected a marker_dir but "
+            "found None"
+        )
     if die_at is not None and x == die_at:
-        if marker_dir is None:
-            raise InvalidInputError("toy: die_at needs marker_dir to count the deaths")
         stem = f"died-{x!r}_{y!r}"
         n_died = sum(1 for _ in Path(marker_dir).glob(f"{stem}-*"))
         if n_died < die_times:
+            if die_when_blocked:
+                pattern = f"blocked-*_{y!r}-*"
+                _wait_until(
+                    lambda: any(Path(marker_dir).glob(pattern)),
+                    gate_timeout,
+                    f"a point with y={y!r} blocked at the gate ({marker_dir}/{pattern})",
+                )
             (Path(marker_dir) / f"{stem}-{n_died}").touch()
             os._exit(3)
+    if block_above is not None and x > block_above:
+        if gate is None:
+            raise InvalidInputError("toy: block_above needs the path of a gate file; found None")
+        stem = f"blocked-{x!r}_{y!r}"
+        n_blocked = 0 if marker_dir is None else sum(1 for _ in Path(marker_dir).glob(f"{stem}-*"))
+        if block_times is None or n_blocked < block_times:
+            if marker_dir is not None:
+                (Path(marker_dir) / f"{stem}-{os.getpid()}-{n_blocked}").touch()
+            _wait_until(lambda: Path(gate).exists(), gate_timeout, f"the gate file {gate}")
     if marker_dir is not None:
         (Path(marker_dir) / f"ran-{x!r}_{y!r}-{os.getpid()}-{time.time_ns()}").touch()
     if fail_above is not None and x > fail_above:
@@ -637,6 +679,18 @@ def toy_point(
     feasible = radius <= 1.0
     value = math.nan if nonfinite_above is not None and x > nonfinite_above else x * x + y
     return {"value": value, "feasible": feasible, "decay_rate": 1.0 - radius if feasible else None}
+
+
+def _wait_until(condition: Callable[[], bool], timeout: float, what: str) -> None:
+    """Poll ``condition`` every few milliseconds for at most ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise TimeoutError(
+                f"toy: waited {timeout:g} s for {what} and it did not come; the staged schedule "
+                "did not happen (create it, or raise gate_timeout)"
+            )
+        time.sleep(0.005)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1134,6 +1188,18 @@ def _execute(
     When a pool worker dies, every point in flight is a suspect; suspects then run one at a
     time, so a death is charged to the point that caused it, which is recorded as
     ``"WorkerDied"`` after ``retries`` more deaths.
+
+    What a death costs the other points (`ProcessPoolExecutor` breaks as a whole: it fails
+    every future in flight and terminates the surviving workers):
+
+    - a point whose result reached the parent is recorded and never runs again (the executor
+      reads every result already sent before it declares the pool broken);
+    - a point still running on another worker is cut off and runs again, alone: once more per
+      breakage, its result being lost if it had computed it but not yet sent it;
+    - a point queued but not started runs for the first time after the restart.
+
+    So every point is recorded exactly once, and the dying point runs once per death plus
+    once.  Avoiding the extra runs would take a pool that survives a worker's death.
     """
     pending = deque(todo)
     suspects: deque[SweepPoint] = deque()
