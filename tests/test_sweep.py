@@ -11,6 +11,7 @@ import sys
 import textwrap
 import time
 import warnings
+from concurrent.futures import Future
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from fuzzypdc.errors import ConfigError, InvalidInputError
 from fuzzypdc.study.sweep import (
     CONFIG_KEYS,
     SweepSpec,
+    _execute,
     _run_point,
     read_records,
     register_point,
@@ -32,8 +34,8 @@ from fuzzypdc.study.sweep import (
 #: Two workers everywhere: the test machines have two cores.
 N_WORKERS = 2
 
-#: Seconds to wait for the interrupted subprocess to write its first records.
-SUBPROCESS_TIMEOUT = 30.0
+#: Seconds to wait for the interrupted subprocess to write its first records, and to exit.
+SUBPROCESS_TIMEOUT = 60.0
 
 GRID_X = [-1.0, -0.5, 0.0, 0.5, 1.0, 1.5]
 GRID_Y = [-0.5, 0.5]
@@ -331,12 +333,19 @@ def test_resume_after_a_torn_write_recomputes_no_finished_point(tmp_path):
 
 
 def test_sigint_then_resume_loses_and_recomputes_no_finished_point(tmp_path):
+    """Points 3.. wait at a gate, so the sweep cannot finish before the signal: SIGINT goes
+    once the three free points are recorded, and the gate opens only after it (the running
+    points must finish for the interrupt to return; no point is submitted after the signal)."""
     markers = tmp_path / "m"
     markers.mkdir()
     out = tmp_path / "out.jsonl"
-    n_points = 12
+    gate = tmp_path / "gate"
+    n_points, n_free = 12, 3
     grid = {"x": [i / 10 for i in range(n_points)]}
-    fixed = {"marker_dir": str(markers), "sleep": 0.1}
+    fixed = {"marker_dir": str(markers), "block_above": 0.25, "gate": str(gate)}
+    spec = SweepSpec(name="t", point="toy", grid=grid, fixed=fixed)
+    by_id = {p.id: p for p in spec.points()}
+    free = {p.id for p in spec.points()[:n_free]}
     script = textwrap.dedent(
         f"""
         from fuzzypdc.study.sweep import SweepSpec, run_sweep
@@ -346,31 +355,81 @@ def test_sigint_then_resume_loses_and_recomputes_no_finished_point(tmp_path):
         """
     )
     proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE)
-    deadline = time.monotonic() + SUBPROCESS_TIMEOUT
-    while time.monotonic() < deadline:
-        if out.exists() and len(_file_ids(out)) >= 3:
-            break
-        time.sleep(0.02)
-    os.kill(proc.pid, signal.SIGINT)
-    _, stderr = proc.communicate(timeout=SUBPROCESS_TIMEOUT)
+    try:
+        deadline = time.monotonic() + SUBPROCESS_TIMEOUT
+        while not (out.exists() and len(_file_ids(out)) >= n_free):
+            if time.monotonic() > deadline or proc.poll() is not None:
+                pytest.fail(f"the sweep did not record {n_free} points (exit {proc.poll()})")
+            time.sleep(0.02)
+        # The others wait at the gate: exactly the free points are recorded.
+        assert set(_file_ids(out)) == free
+        os.kill(proc.pid, signal.SIGINT)
+        gate.touch()
+        _, stderr = proc.communicate(timeout=SUBPROCESS_TIMEOUT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode != 0, stderr.decode()
     assert b"KeyboardInterrupt" in stderr
     done_before = set(_file_ids(out))
-    assert 3 <= len(done_before) < n_points
+    # The records before the interrupt are kept; what was in flight (at most the window of
+    # 2 * n_workers points) was awaited or cancelled, and nothing was submitted after it.
+    assert free <= done_before
+    assert len(done_before) <= n_free + 2 * N_WORKERS < n_points
+    assert all(r["status"] == "ok" for r in read_records(out))
     # Every point that ran before the interrupt was recorded (running ones were awaited).
-    ran_before = set(_markers(markers))
-    spec = SweepSpec(name="t", point="toy", grid=grid, fixed=fixed)
-    by_id = {p.id: p for p in spec.points()}
-    assert ran_before == {_key(by_id[i].params) for i in done_before}
+    ran_before = _markers(markers)
+    assert ran_before == {_key(by_id[i].params): 1 for i in done_before}
     for f in markers.iterdir():
         f.unlink()
     result = run_sweep(spec, out, n_workers=N_WORKERS, resume=True, progress=False)
     ids = _file_ids(out)
     assert sorted(ids) == sorted(by_id)
-    assert result.n_skipped == len(done_before)
+    assert result.n_skipped == len(done_before) and result.n_ok == n_points
     counts = _markers(markers)
-    assert set(counts) == {_key(by_id[i].params) for i in set(by_id) - done_before}
-    assert all(n == 1 for n in counts.values())
+    assert counts == {_key(by_id[i].params): 1 for i in set(by_id) - done_before}
+
+
+class _CtrlCWhileSubmitting:
+    """A backend hit by Ctrl-C half-way through its first submit, the point already handed over
+    (so it will run): the interrupt must wait until that point is tracked, then record it."""
+
+    window = 1
+
+    def __init__(self) -> None:
+        self.n_submitted = 0
+        self.submit_returned = False
+
+    def submit(self, fn, point, fixed):
+        self.n_submitted += 1
+        future: Future = Future()
+        future.set_result(_run_point(fn, point, fixed))
+        signal.raise_signal(signal.SIGINT)
+        for _ in range(1000):  # bytecodes at which Python runs the handler
+            pass
+        self.submit_returned = True
+        return future
+
+    def wait(self, futures):
+        raise AssertionError("the held interrupt is raised before waiting")
+
+    def interrupt(self, futures):
+        return [f for f in futures if f.done()]
+
+    def outcome(self, future):
+        return future.result()
+
+
+def test_ctrl_c_during_a_submit_is_held_until_the_point_is_tracked():
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    spec = SweepSpec(name="t", point="toy", grid={"x": [0.0, 0.5]})
+    backend, emitted = _CtrlCWhileSubmitting(), []
+    with pytest.raises(KeyboardInterrupt):
+        _execute(backend, toy_point, {}, spec.points(), emitted.append, retries=0)
+    assert backend.submit_returned and backend.n_submitted == 1
+    assert [r["id"] for r in emitted] == [spec.points()[0].id]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
 
 
 # ---------------------------------------------------------------------------------- Dask

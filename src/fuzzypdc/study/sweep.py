@@ -54,6 +54,7 @@ import os
 import pickle
 import signal
 import socket
+import threading
 import time
 import tomllib
 import traceback
@@ -1200,52 +1201,16 @@ def _execute(
 
     So every point is recorded exactly once, and the dying point runs once per death plus
     once.  Avoiding the extra runs would take a pool that survives a worker's death.
+
+    Ctrl-C (SIGINT) stops the sweep while it waits for a point (see `_SigintGuard`): points not
+    started are cancelled, running ones are awaited and recorded, then KeyboardInterrupt is
+    raised again.  A second Ctrl-C stops that wait too.
     """
     pending = deque(todo)
-    suspects: deque[SweepPoint] = deque()
-    deaths: dict[str, int] = {}
     in_flight: dict[Any, SweepPoint] = {}
     try:
-        while pending or suspects or in_flight:
-            if suspects:
-                if not in_flight:
-                    point = suspects.popleft()
-                    in_flight[backend.submit(fn, point, fixed)] = point
-            else:
-                while pending and len(in_flight) < backend.window:
-                    point = pending.popleft()
-                    in_flight[backend.submit(fn, point, fixed)] = point
-            alone = len(in_flight) == 1
-            lost: list[SweepPoint] = []
-            for fut in backend.wait(in_flight):
-                point = in_flight.pop(fut)
-                try:
-                    emit(backend.outcome(fut))
-                except _WorkerLost:
-                    lost.append(point)
-                except Exception as exc:  # infrastructure errors: KilledWorker, pickling, ...
-                    died = type(exc).__name__ == "KilledWorker"
-                    emit(_error_record(point, "WorkerDied" if died else type(exc).__name__, exc))
-            if lost:
-                # The pool is broken: every other future fails too; collect them, then restart.
-                for fut in backend.drain(in_flight):
-                    point = in_flight.pop(fut)
-                    try:
-                        emit(backend.outcome(fut))
-                    except _WorkerLost:
-                        lost.append(point)
-                backend.restart()
-                for point in lost:
-                    if alone:
-                        deaths[point.id] = deaths.get(point.id, 0) + 1
-                    if deaths.get(point.id, 0) > retries:
-                        message = (
-                            f"the worker process died while running this point, "
-                            f"{deaths[point.id]} time(s) alone; not retried further"
-                        )
-                        emit(_error_record(point, "WorkerDied", message))
-                    else:
-                        suspects.append(point)
+        with _SigintGuard() as guard:
+            _execute_loop(backend, fn, fixed, pending, in_flight, emit, guard, retries=retries)
     except KeyboardInterrupt:
         # Keep what already ran: points not started are cancelled, running ones are recorded.
         for fut in backend.interrupt(list(in_flight)):
@@ -1254,3 +1219,95 @@ def _execute(
             except Exception:  # noqa: S110 - a point lost at interruption simply runs on resume
                 pass
         raise
+
+
+class _SigintGuard:
+    """Context: Ctrl-C (SIGINT) raises KeyboardInterrupt only while the sweep waits.
+
+    Raised anywhere else, it could fall between a submission and its bookkeeping (a point that
+    runs but that nobody awaits or records) or between taking a finished point and writing its
+    record.  Outside `wait` the interrupt is held and raised when the next wait starts (or when
+    the context ends); a second Ctrl-C while one is held raises at once.  Only in the main
+    thread with Python's default handler: elsewhere the signal is not the sweep's to handle.
+    """
+
+    def __init__(self) -> None:
+        self._saved: Any = None
+        self._waiting = False
+        self._held = False
+
+    def __enter__(self) -> _SigintGuard:
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        ):
+            self._saved = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, exc_type, *exc_info) -> None:
+        if self._saved is not None:
+            signal.signal(signal.SIGINT, self._saved)
+            self._saved = None
+        if self._held and exc_type is None:
+            raise KeyboardInterrupt
+
+    def _handler(self, signum, frame) -> None:
+        if self._waiting or self._held:
+            raise KeyboardInterrupt
+        self._held = True
+
+    def wait(self, wait: Callable[[], Any]) -> Any:
+        """Call ``wait()``, interruptible; first raise an interrupt held since the last wait."""
+        if self._held:
+            raise KeyboardInterrupt
+        self._waiting = True
+        try:
+            return wait()
+        finally:
+            self._waiting = False
+
+
+def _execute_loop(backend, fn, fixed, pending, in_flight, emit, guard, *, retries: int) -> None:
+    """The scheduling loop of `_execute`; ``in_flight`` is left with the points still running."""
+    suspects: deque[SweepPoint] = deque()
+    deaths: dict[str, int] = {}
+    while pending or suspects or in_flight:
+        if suspects:
+            if not in_flight:
+                point = suspects.popleft()
+                in_flight[backend.submit(fn, point, fixed)] = point
+        else:
+            while pending and len(in_flight) < backend.window:
+                point = pending.popleft()
+                in_flight[backend.submit(fn, point, fixed)] = point
+        alone = len(in_flight) == 1
+        lost: list[SweepPoint] = []
+        for fut in guard.wait(lambda: backend.wait(in_flight)):
+            point = in_flight.pop(fut)
+            try:
+                emit(backend.outcome(fut))
+            except _WorkerLost:
+                lost.append(point)
+            except Exception as exc:  # infrastructure errors: KilledWorker, pickling, ...
+                died = type(exc).__name__ == "KilledWorker"
+                emit(_error_record(point, "WorkerDied" if died else type(exc).__name__, exc))
+        if lost:
+            # The pool is broken: every other future fails too; collect them, then restart.
+            for fut in backend.drain(in_flight):
+                point = in_flight.pop(fut)
+                try:
+                    emit(backend.outcome(fut))
+                except _WorkerLost:
+                    lost.append(point)
+            backend.restart()
+            for point in lost:
+                if alone:
+                    deaths[point.id] = deaths.get(point.id, 0) + 1
+                if deaths.get(point.id, 0) > retries:
+                    message = (
+                        f"the worker process died while running this point, "
+                        f"{deaths[point.id]} time(s) alone; not retried further"
+                    )
+                    emit(_error_record(point, "WorkerDied", message))
+                else:
+                    suspects.append(point)
