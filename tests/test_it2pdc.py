@@ -1,7 +1,5 @@
 """Tests of the IT2 PDC controller: the law by hand, batch, reduction to type-1, certificate."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -92,19 +90,23 @@ def test_region_counter_counts_premises_outside(setup):
     assert c.region_counter.n_outside > 0
 
 
-def test_batch_is_fast(setup):
+def test_unmonitored_batch_equals_monitored_blocks(setup):
+    """A batch of 800 family states without the monitor gives the commands of the monitored
+    controller in blocks of 100.  The speed of a batch is a benchmark row:
+    ``type2 / IT2 PDC batch of 100000, IT2PDCController.feedback (kernel)`` in
+    benchmarks/run.py."""
     _, model, F, _, _ = setup
     c = IT2PDCController(model, F, monitor=False)
+    monitored = IT2PDCController(model, F)
     rng = np.random.default_rng(4)
-    N = 800
+    N, block = 800, 100
     e = rng.uniform(-1, 1, (N, 3)) * BOX
     ref = PAPER_FAMILIES["start_point"].family(n_random=N, seed=1).sample(np.array(0.3))
-    c(0.0, e, ref)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        c(0.0, e, ref)
-    per_call = (time.perf_counter() - t0) / 20
-    assert per_call < 0.02  # [s] generous on a loaded 2-core machine; typically ~1 ms
+    U = c(0.0, e, ref)
+    assert U.shape == (N, 2) and np.all(np.isfinite(U))
+    blocks = [monitored(0.0, e[k : k + block], ref[k : k + block]) for k in range(0, N, block)]
+    np.testing.assert_allclose(U, np.concatenate(blocks), atol=TOL, rtol=0)
+    assert monitored.region_counter.n_evaluations == N
 
 
 def test_certified_design_decays_along_family_trajectories(setup):

@@ -1,7 +1,5 @@
 """Tests of the type-1 PDC controller: the law by hand, batch against scalar, the protocol."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -86,18 +84,17 @@ def test_bad_gain_shape_refused(setup):
         PDCController(model, F, None)  # options are keyword-only
 
 
-def test_batch_speed(setup):
+def test_large_batch_equals_small_batches(setup):
+    """100 000 states at once (the kernel's threaded path when a core is idle) give the commands
+    of the same states in blocks of 1000.  The speed of this batch is a benchmark row:
+    ``type1 / PDC batch of 100000, PDCController.feedback (kernel)`` in benchmarks/run.py."""
     ref, model, F, _, _ = setup
-    N = 100_000
+    N, block = 100_000, 1000
     rng = np.random.default_rng(3)
     e = rng.uniform(-1, 1, (N, 3)) * [0.2, 0.2, np.pi / 2]
     sample = ref.sample(rng.uniform(0, ref.duration, N))
     c = PDCController(model, F, monitor=False)
-    c(0.0, e, sample)
-    best = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        c(0.0, e, sample)
-        best = min(best, time.perf_counter() - t0)
-    # generous bound for a loaded CI machine; the target is < 1 us per state
-    assert best / N < 5e-6
+    U = c(0.0, e, sample)
+    assert U.shape == (N, 2)
+    blocks = [c(0.0, e[k : k + block], sample[k : k + block]) for k in range(0, N, block)]
+    np.testing.assert_allclose(U, np.concatenate(blocks), atol=TOL, rtol=0)
