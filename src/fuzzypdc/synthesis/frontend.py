@@ -16,6 +16,7 @@ from fuzzypdc.synthesis.options import (
     CONDITION_NAMES,
     OPTION_NAMES,
     SynthesisOptions,
+    options_in,
 )
 from fuzzypdc.synthesis.result import Design
 
@@ -120,12 +121,7 @@ def synthesize(
     >>> design = synthesize(model, decay_rate=0.5)             # doctest: +SKIP
     >>> design.certified, design.certificate.relative_margin   # doctest: +SKIP
     """
-    given = dict(
-        conditions=conditions, objective=objective, decay_rate=decay_rate, Q=Q, R=R, e0=e0,
-        input_bound=input_bound, pole_region=pole_region, region_box=region_box, margin=margin,
-        backend=backend, solver=solver, fallback=fallback, scaling=scaling,
-        max_decay_bounds=max_decay_bounds, tol=tol, diagnose=diagnose,
-    )  # fmt: skip
+    given = options_in(locals())
     t0 = time.perf_counter()
     A, B = model_arrays(model)
     r, n, m = B.shape

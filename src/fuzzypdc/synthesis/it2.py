@@ -1,44 +1,8 @@
-"""Interval type-2 T-S model of a path family and its certification (SPEC section 7).
+"""Interval type-2 PDC designs certified under imperfect premise matching (SPEC section 7).
 
-Footprint of uncertainty
-------------------------
-Over a family of reference paths (`fuzzypdc.robot.family`), a moving premise ``z`` (for the robot
-``z_1 = omega_R`` and ``z_2 = v_R sinc(e_theta)``) has per-path bounds ``[a_p, b_p]`` with
-``a_p in [a_min, a_max]`` and ``b_p in [b_min, b_max]``.  The vertex matrices use the outer bounds
-``[a_min, b_max]``, so the model ``sum_i w_i(z) (A_i e + B_i u)`` is exact for every path whose
-premises stay within them, with the plant's grades
-
-    ``w^hi(z) = (z - a_min) / (b_max - a_min)``,  ``w^lo = 1 - w^hi``      (exact, unique)
-
-The interval type-2 grade of the high set ``M^hi`` is the interval ``[L(z), U(z)]`` with
-
-    ``U(z) = clip((z - a_min) / (b_min - a_min), 0, 1)``   (upper: the earliest ramp),
-    ``L(z) = clip((z - a_max) / (b_max - a_max), 0, 1)``   (lower: the latest ramp),
-
-and for ``M^lo = 1 - M^hi`` the roles swap: ``[1 - U, 1 - L]``.  Premises whose range does not
-move (``e_x``, ``e_y``) stay type-1 (``L = U``).
-
-Why this is the right footprint (checked by the tests): ``g(a, b) = (z - a)/(b - a)`` decreases
-in ``a`` where ``z <= b`` and in ``b`` where ``z >= a``, and clipping preserves the order of two
-ramps whose start and end points are both ordered.  Hence, for every ``z``,
-
-- ``L <= U`` (ramp ``(a_max, b_max)`` starts and ends no earlier than ramp ``(a_min, b_min)``);
-- the plant's exact grade ``w^hi`` (ramp ``(a_min, b_max)``) lies in ``[L, U]``;
-- so does each path's own type-1 grade ``(z - a_p)/(b_p - a_p)`` (ramp ``(a_p, b_p)``).
-
-So the footprint of SPEC section 7 already contains the plant's exact grade on the outer bounds,
-the grade that matters for the certificate; no widening is needed.  `lower <= upper` is also
-enforced numerically (``L = min(L, U)``), which only ever acts at rounding level.
-
-Firing strengths
-----------------
-Lower and upper firing strengths are products of lower and upper grades, each normalised to sum
-to one over the rules.  Since the rule set is the full grid of premise sets, the normalisation
-factors per premise: the normalised lower grades of a premise are ``(1 - U, L) / (1 - U + L)``
-and the upper ones ``(1 - L, U) / (1 - L + U)``.  When ``1 - U + L = 0`` (``U = 1`` and ``L = 0``,
-possible only if ``b_min < a_max``) the lower grades carry no information and both are taken as
-1/2.  The controller blends them with a weight ``m`` (the paper's ``m = 1/2``):
-``k_j = (1 - m) h_j^lower + m h_j^upper``, so ``k_j >= 0`` and ``sum_j k_j = 1``.
+The model, its footprints of uncertainty and its lower and upper firing strengths are those of
+`fuzzypdc.ts.it2`; the controller blends them, ``k_j = (1 - m) h_j^lower + m h_j^upper``, so its
+grades ``k_j`` differ from the plant's ``w_j``.
 
 Certification under imperfect premise matching
 ----------------------------------------------
@@ -94,18 +58,16 @@ References
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
-
-import numpy as np
+from dataclasses import dataclass, field, fields, replace
 
 from fuzzypdc._validation import as_array, check_finite, check_shape
-from fuzzypdc.errors import CertificationError, InfeasibleLMIError, InvalidInputError, SolverError
+from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.synthesis._protocol import Solver
-from fuzzypdc.synthesis.certificate import CHECK_REL_TOL, Certificate, at_decay_rate, check
+from fuzzypdc.synthesis.certificate import CHECK_REL_TOL, at_decay_rate, check
 from fuzzypdc.synthesis.conditions import Conditions
-from fuzzypdc.synthesis.options import SynthesisOptions
+from fuzzypdc.synthesis.options import SynthesisOptions, options_in
 from fuzzypdc.synthesis.result import Design
-from fuzzypdc.synthesis.status import CERTIFIED, INFEASIBLE, UNDETERMINED
+from fuzzypdc.synthesis.status import CERTIFIED, UNDETERMINED
 from fuzzypdc.ts.it2 import IT2TSModel, RatioBounds, RatioCheck, _check_weight, check_ratio_bounds
 
 __all__ = ["MATCHING_CONDITIONS", "IT2Design", "synthesize_it2", "certify_it2"]
@@ -114,124 +76,60 @@ __all__ = ["MATCHING_CONDITIONS", "IT2Design", "synthesize_it2", "certify_it2"]
 MATCHING_CONDITIONS = ("membership-dependent", "all-pairs")
 
 
-@dataclass(frozen=True)
-class IT2Design:
-    """A certified (or failed) IT2 PDC design: gains, Lyapunov matrix and the matching used.
+@dataclass(frozen=True, eq=False)
+class IT2Design(Design):
+    """A `fuzzypdc.synthesis.Design` for an IT2 model, with the matching certificate it used.
 
-    Attributes
-    ----------
-    success, status, message
-        As `fuzzypdc.synthesis.Design`: ``status`` is ``"certified"`` only when the independent
-        check passed (and, membership-dependent, the ratio check too).
+    Attributes (beyond those of `Design`)
+    -------------------------------------
     matching : str
-        ``"membership-dependent"`` or ``"all-pairs"``.
+        ``"membership-dependent"`` or ``"all-pairs"`` (also in ``conditions``).
     relaxation : str
-        Pair relaxation of (C2): ``"tanaka-wang"`` or ``"tuan"`` (membership-dependent only).
-    F : numpy.ndarray, shape (r, m, n) or None
-    P, X : numpy.ndarray, shape (n, n) or None
-    Y : numpy.ndarray, shape (r, n, n) or None
-        Slack matrices of (C1)/(C2) (membership-dependent only).
+        Pair relaxation of (C2): ``"tanaka-wang"`` or ``"tuan"`` (membership-dependent only,
+        else ``"none"``).
+    weight_m : float
+        Weight of the upper firing strengths in the controller.
+    footprint : list of dict
+        The model's footprint bounds.
     ratio : RatioBounds or None
         ``rho_j`` used (membership-dependent only).
     ratio_check : RatioCheck or None
-        Independent check of ``k_j >= rho_j w_j``.
-    certificate : fuzzypdc.synthesis.Certificate or None
-        Numpy eigenvalue check of every condition block.
-    weight_m : float
-    decay_rate, cost_bound : float or None
-    options : SynthesisOptions
-        Objective options (its ``conditions`` field is not used for the membership-dependent
-        family; see ``matching``).
-    footprint : list of dict
-        The model's footprint bounds.
+        Independent check of ``k_j >= rho_j w_j`` on a sample of the region.
     """
 
-    success: bool
-    status: str
-    message: str
-    matching: str
-    relaxation: str
-    options: SynthesisOptions
-    weight_m: float
-    footprint: list
-    F: np.ndarray | None = None
-    P: np.ndarray | None = None
-    X: np.ndarray | None = None
-    Y: np.ndarray | None = None
+    matching: str = "membership-dependent"
+    relaxation: str = "none"
+    weight_m: float = 0.5
+    footprint: list = field(default_factory=list)
     ratio: RatioBounds | None = None
     ratio_check: RatioCheck | None = None
-    certificate: Certificate | None = None
-    decay_rate: float | None = None
-    cost_bound: float | None = None
-    solver: str | None = None
-    attempts: tuple = ()
-    build_time: float = 0.0
-    solve_time: float = 0.0
-    total_time: float = 0.0
-    details: dict = field(default_factory=dict)
-    problem: Conditions | None = None
-
-    @property
-    def conditions(self) -> str:
-        """Same as ``matching`` (the name `fuzzypdc.synthesis.Design` uses)."""
-        return self.matching
 
     @property
     def certified(self) -> bool:
-        """Solver optimal, LMI blocks certified and (membership-dependent) ratio check passed."""
-        ok = (
-            self.status == CERTIFIED
-            and self.certificate is not None
-            and self.certificate.passed
-            and self.F is not None
-        )
+        """The LMI blocks passed the certificate and (membership-dependent) so did the ratios."""
+        ok = super().certified
         if self.matching == "membership-dependent":
             ok = ok and self.ratio_check is not None and self.ratio_check.passed
         return ok
 
-    def require(self) -> IT2Design:
-        """Return ``self`` if certified, otherwise raise the matching error."""
-        if self.certified:
-            return self
-        if self.status == INFEASIBLE:
-            raise InfeasibleLMIError(self.message)
-        if self.certificate is not None:
-            raise CertificationError(self.message)
-        raise SolverError(self.message)
-
     def summary(self) -> dict:
         """JSON-friendly entry for ``results.json`` (``designs.type2``)."""
-        opts = self.options.to_dict()
-        opts["conditions"] = self.matching
-        return {
-            "type": "interval type-2 PDC",
-            "certified": self.certified,
-            "success": self.success,
-            "status": self.status,
-            "message": self.message,
-            "condition": self.matching,
-            "matching_condition": self.matching,
-            "premise_bounds": [[f["a_min"], f["b_max"]] for f in self.footprint],
-            "relaxation": self.relaxation if self.matching == "membership-dependent" else None,
-            "theorem": _THEOREM[self.matching],
-            "weight_m": self.weight_m,
-            "footprint": self.footprint,
-            "objective": self.options.objective,
-            "decay_rate": self.decay_rate,
-            "cost_bound": self.cost_bound,
-            "F": None if self.F is None else self.F.tolist(),
-            "P": None if self.P is None else self.P.tolist(),
-            "ratio_bounds": None if self.ratio is None else self.ratio.to_dict(),
-            "ratio_check": None if self.ratio_check is None else self.ratio_check.to_dict(),
-            "certificate": None if self.certificate is None else self.certificate.to_dict(),
-            "solver": self.solver,
-            "attempts": [a.to_dict() for a in self.attempts],
-            "build_time": self.build_time,
-            "solve_time": self.solve_time,
-            "total_time": self.total_time,
-            "options": opts,
-            "details": self.details,
-        }
+        out = super().summary()
+        out["options"]["conditions"] = self.matching
+        out.update(
+            type="interval type-2 PDC",
+            condition=self.matching,
+            conditions=self.matching,
+            matching_condition=self.matching,
+            premise_bounds=[[f["a_min"], f["b_max"]] for f in self.footprint],
+            relaxation=self.relaxation if self.matching == "membership-dependent" else None,
+            theorem=_THEOREM[self.matching],
+            weight_m=self.weight_m,
+            footprint=self.footprint,
+            ratio_bounds=None if self.ratio is None else self.ratio.to_dict(),
+            ratio_check=None if self.ratio_check is None else self.ratio_check.to_dict(),
+        )
+        return out
 
     to_dict = summary
 
@@ -311,16 +209,11 @@ def synthesize_it2(
         raise InvalidInputError(
             f"relaxation: expected 'tanaka-wang' or 'tuan' but found {relaxation!r}"
         )
-    opts = SynthesisOptions.create(
-        model.n_rules,
-        model.n_states,
-        model.n_inputs,
-        conditions="all-pairs" if matching == "all-pairs" else relaxation,
-        objective=objective, decay_rate=decay_rate, Q=Q, R=R, e0=e0, input_bound=input_bound,
-        pole_region=pole_region, region_box=region_box, margin=margin, backend=backend,
-        solver=solver, fallback=fallback, scaling=scaling, max_decay_bounds=max_decay_bounds,
-        tol=tol, diagnose=diagnose,
-    )  # fmt: skip
+    given = {
+        **options_in(locals()),
+        "conditions": "all-pairs" if matching == "all-pairs" else relaxation,
+    }
+    opts = SynthesisOptions.create(model.n_rules, model.n_states, model.n_inputs, **given)
     if matching == "all-pairs":
         cond = Conditions(opts)
         ratio = rcheck = None
@@ -370,29 +263,14 @@ def certify_it2(design: IT2Design, model: IT2TSModel, *, rel_tol: float = CHECK_
 def _from_design(
     d: Design, model: IT2TSModel, m: float, matching, relaxation, ratio, rcheck
 ) -> IT2Design:
+    fields_ = {f.name: getattr(d, f.name) for f in fields(Design)}
+    fields_.update(conditions=matching, details=dict(d.details))
     return IT2Design(
-        success=d.success,
-        status=d.status,
-        message=d.message,
+        **fields_,
         matching=matching,
         relaxation=relaxation if matching == "membership-dependent" else "none",
-        options=d.options,
         weight_m=m,
         footprint=model.footprint(),
-        F=d.F,
-        P=d.P,
-        X=d.X,
-        Y=d.Y,
         ratio=ratio,
         ratio_check=rcheck,
-        certificate=d.certificate,
-        decay_rate=d.decay_rate,
-        cost_bound=d.cost_bound,
-        solver=d.solver,
-        attempts=d.attempts,
-        build_time=d.build_time,
-        solve_time=d.solve_time,
-        total_time=d.total_time,
-        details=dict(d.details),
-        problem=d.problem,
     )

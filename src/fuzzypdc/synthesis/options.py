@@ -28,6 +28,7 @@ __all__ = [
     "Disc",
     "Cone",
     "SynthesisOptions",
+    "options_in",
 ]
 
 CONDITIONS = ("tanaka-wang", "tuan", "all-pairs")
@@ -385,6 +386,11 @@ SETTING_NAMES = ("backend", "solver", "fallback", "scaling", "max_decay_bounds",
 #: Every option a user sets (the fields of `SynthesisOptions` past the sizes).
 OPTION_NAMES = CONDITION_NAMES + SETTING_NAMES
 assert OPTION_NAMES == tuple(f.name for f in fields(SynthesisOptions))[3:]
+
+
+def options_in(namespace) -> dict:
+    """The synthesis options found in ``namespace`` (a front end's ``locals()``), by name."""
+    return {name: namespace[name] for name in OPTION_NAMES if name in namespace}
 
 
 def _count(name: str, value) -> int:

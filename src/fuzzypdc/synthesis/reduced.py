@@ -29,7 +29,7 @@ from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.synthesis._protocol import Solver
 from fuzzypdc.synthesis.certificate import CHECK_REL_TOL, Certificate, check
 from fuzzypdc.synthesis.conditions import Conditions
-from fuzzypdc.synthesis.options import SynthesisOptions
+from fuzzypdc.synthesis.options import SynthesisOptions, options_in
 from fuzzypdc.synthesis.result import Design
 
 __all__ = ["ReducedDesign", "robust_reduced_design", "reduced_certificate", "split_premises"]
@@ -147,13 +147,12 @@ def robust_reduced_design(
     kept, dropped = split_premises(model, keep)
     vert = _vertex_table(model, kept, dropped)  # (r_c, L) -> full rule index
     r_c = vert.shape[0]
-    opts = SynthesisOptions.create(
-        r_c, model.n_states, model.n_inputs,
-        objective="max-decay" if decay_rate is None else "feasibility",
-        decay_rate=decay_rate, e0=e0, input_bound=input_bound, region_box=region_box,
-        margin=margin, backend=backend, solver=solver, fallback=fallback, scaling=scaling,
-        max_decay_bounds=max_decay_bounds, tol=tol, diagnose=False,
-    )  # fmt: skip
+    given = {
+        **options_in(locals()),
+        "objective": "max-decay" if decay_rate is None else "feasibility",
+        "diagnose": False,
+    }
+    opts = SynthesisOptions.create(r_c, model.n_states, model.n_inputs, **given)
     cond = Conditions(opts, n_plant_rules=model.n_rules, groups=vert.T)
     solver_ = Solver(cond)
     if decay_rate is None:
