@@ -6,10 +6,12 @@
   `.tuning`: the same tuning budget for every controller;
 - `fuzzypdc.study.robustness`: the type-1 / type-2 designs over a path family;
 - `fuzzypdc.study.sweep`: resumable parameter sweeps; `.points`: the sweep points;
-- `fuzzypdc.study.runner`: the default study (`run_study`), which writes the report folder.
+- `fuzzypdc.study.setup`: the builders from a configuration to objects (reference, robot, e0);
+- `fuzzypdc.study.sections`, `.runner`: the default study's sections and `compute_study`,
+  which returns every number of the run (`fuzzypdc.report.study.run_study` renders and writes it).
 
-The study uses the robot application and the generic core, and hands figures and tables to
-`fuzzypdc.report`.  The names below are imported on first use.
+The study uses the robot application and the generic core, and never imports `fuzzypdc.report`:
+it returns result objects that the report renders.  The names below are imported on first use.
 """
 
 from fuzzypdc import _lazy
@@ -26,7 +28,9 @@ _EXPORTS = {
     "SweepSpec": "fuzzypdc.study.sweep",
     "run_sweep": "fuzzypdc.study.sweep",
     "read_records": "fuzzypdc.study.sweep",
-    "run_study": "fuzzypdc.study.runner",
+    "compute_study": "fuzzypdc.study.runner",
+    "StudyResult": "fuzzypdc.study.runner",
+    "study_setup": "fuzzypdc.study.setup",
 }
 
 __all__ = list(_EXPORTS)
