@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fuzzypdc.synthesis import _affine
+from fuzzypdc.synthesis._affine import VariableLayout, bmat
 from fuzzypdc.synthesis.conditions import Conditions, Variables, families
 from fuzzypdc.synthesis.status import FAILED, POINT_RETURNED, from_clarabel, from_cvxpy
 
@@ -147,7 +147,7 @@ class ConicBackend:
         self.conditions = conditions
         o = conditions.options
         r, n, m, rp = o.n_rules, o.n_states, o.n_inputs, conditions.n_plant_rules
-        lay = _affine.VariableLayout()
+        lay = VariableLayout()
         X = lay.add("X", (n, n), symmetric=True)
         M = [lay.add(f"M_{j}", (m, n)) for j in range(r)]
         Y = (
@@ -171,7 +171,7 @@ class ConicBackend:
         rows, cols, vals, b, cones = [], [], [], [], []
         row0 = 0
         fams = families(
-            self.conditions, A, B, self.variables, float(alpha), _affine.bmat, imposed=True
+            self.conditions, A, B, self.variables, float(alpha), bmat, imposed=True
         )
         for fam in fams:
             eps = margin if fam.tightened else 0.0
