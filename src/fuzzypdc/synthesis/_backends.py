@@ -170,9 +170,7 @@ class ConicBackend:
         lay = self.layout
         rows, cols, vals, b, cones = [], [], [], [], []
         row0 = 0
-        fams = families(
-            self.conditions, A, B, self.variables, float(alpha), bmat, imposed=True
-        )
+        fams = families(self.conditions, A, B, self.variables, float(alpha), bmat, imposed=True)
         for fam in fams:
             eps = margin if fam.tightened else 0.0
             for _, blk in fam.blocks:
