@@ -351,3 +351,30 @@ def test_invalid_option_values_refused():
         Cone(2.0)
     with pytest.raises(InvalidInputError, match="max-decay"):
         synthesize(model, objective="max-decay", decay_rate=1.0)
+
+
+def test_front_end_signatures_follow_the_one_options_object():
+    """The explicit keyword-only signatures cannot drift from `SynthesisOptions`: every
+    keyword is an option (or a front end's own), every option a keyword, and every keyword is
+    documented in the numpydoc Parameters section."""
+    import inspect
+
+    from fuzzypdc.synthesis import OPTION_NAMES, synthesize
+    from fuzzypdc.synthesis.it2 import synthesize_it2
+    from fuzzypdc.synthesis.reduced import robust_reduced_design
+
+    own = {
+        synthesize: ({"options"}, set()),
+        synthesize_it2: ({"matching", "relaxation", "weight_m"}, {"conditions"}),
+        robust_reduced_design: (
+            {"keep"},
+            {"conditions", "objective", "Q", "R", "pole_region", "diagnose"},
+        ),
+    }
+    for fn, (extra, absent) in own.items():
+        params = inspect.signature(fn).parameters
+        keywords = {n for n, p in params.items() if p.kind is inspect.Parameter.KEYWORD_ONLY}
+        assert keywords == (set(OPTION_NAMES) - absent) | extra, fn.__name__
+        doc = fn.__doc__.split("Returns")[0]
+        for name in keywords:
+            assert name in doc, f"{fn.__name__}: keyword {name!r} is not documented"

@@ -212,16 +212,7 @@ class Solver:
             + f"{attempts[-1].native}); try "
             + ", ".join(tries)
         )
-        return Design(
-            success=False,
-            status=INFEASIBLE,
-            message=msg,
-            conditions=c.name(),
-            options=o,
-            decay_rate=alpha,
-            solver=attempts[-1].solver,
-            problem=c,
-        )
+        return _failed(c, INFEASIBLE, msg, attempts, None)
 
     def _undetermined(self, c: Conditions, attempts, cert) -> Design:
         o = c.options
@@ -232,17 +223,7 @@ class Solver:
             f"conditions (tried {tried}){tail}; try a larger margin (now {o.margin:g}), "
             "an explicit scaling of the state, the other back end, or a smaller decay rate"
         )
-        return Design(
-            success=False,
-            status=UNDETERMINED,
-            message=msg,
-            conditions=c.name(),
-            options=o,
-            certificate=cert,
-            decay_rate=float(o.decay_rate or 0.0),
-            solver=attempts[-1].solver if attempts else None,
-            problem=c,
-        )
+        return _failed(c, UNDETERMINED, msg, attempts, cert)
 
     def _done(self, design: Design, attempts, solve_time, t0, D) -> Design:
         details = dict(design.details)
@@ -372,6 +353,21 @@ class Solver:
             total_time=time.perf_counter() - t0,
             details=details,
         )
+
+
+def _failed(c: Conditions, status: str, message: str, attempts, cert) -> Design:
+    """A design without gains: ``"infeasible"`` or ``"undetermined"``."""
+    return Design(
+        success=False,
+        status=status,
+        message=message,
+        conditions=c.name(),
+        options=c.options,
+        certificate=cert,
+        decay_rate=float(c.options.decay_rate or 0.0),
+        solver=attempts[-1].solver if attempts else None,
+        problem=c,
+    )
 
 
 def _same_structure(a, b) -> bool:
