@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fuzzypdc.errors import CertificationError
 from fuzzypdc.robot.metrics import metrics_summary, tracking_metrics
 from fuzzypdc.robot.paths import PAPER_PATHS, ReferenceSample, paper_path
 from fuzzypdc.robot.simulation import simulate
@@ -234,6 +235,8 @@ def tracking_section(
         controllers["type2"] = type2.controller
         info["type2"] = type2.controller_info
     controllers.update(baseline_controllers(config))
+    if not controllers:
+        raise CertificationError(_nothing_to_simulate(config, type1, type2))
     box = None if type1 is None else type1.box
     simulations, entries = {}, {}
     for name, ctrl in controllers.items():
@@ -250,6 +253,23 @@ def tracking_section(
         entries=entries,
         box=box,
         sample=setup.reference.sample(np.linspace(0, setup.reference.duration, _N_SAMPLE)),
+    )
+
+
+def _nothing_to_simulate(config: dict, type1, type2) -> str:
+    """Why no controller of ``[controllers] names`` can be simulated, and what to try."""
+    names = list(config["controllers"]["names"])
+    why = []
+    for result in (type1, type2):
+        for name, design in (getattr(result, "designs", None) or {}).items():
+            if name in names and not getattr(design, "certified", False):
+                status = getattr(getattr(design, "design", design), "status", "not certified")
+                why.append(f"{name}: {status}")
+    detail = f" ({'; '.join(why)})" if why else ""
+    return (
+        f"[controllers] names = {names}: no controller to simulate, every design is "
+        f'uncertified{detail}; add a baseline controller (e.g. "classical") to '
+        "[controllers] names, or relax the design's options (a smaller decay_rate)"
     )
 
 
