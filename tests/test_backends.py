@@ -109,7 +109,7 @@ def test_conic_data_is_the_statement(opts):
     lay = backend.layout
     X = lay.value(x, 0)
     M = [lay.value(x, 1 + j) for j in range(3)]
-    gamma = lay.value(x, len(lay._vars) - 1) if o.objective == "guaranteed-cost" else None
+    gamma = lay.value(x, backend._gamma_index) if o.objective == "guaranteed-cost" else None
     fams = families(cond, model.A, model.B, Variables(X, M, None, gamma), alpha, np.block,
                     imposed=True)  # fmt: skip
     expected = [

@@ -157,9 +157,9 @@ class ConicBackend:
         )
         cost = o.objective == "guaranteed-cost"
         gamma = lay.add("gamma", (1, 1)) if cost else None
+        self._gamma_index = r + 1 + (rp if Y is not None else 0) if cost else None
         self.layout = lay
         self.variables = Variables(X, M, Y, gamma)
-        self._n_index = (1, r, rp if Y is not None else 0)
         self.build_time = time.perf_counter() - t0
 
     def data(self, A, B, alpha: float, margin: float):
@@ -195,8 +195,8 @@ class ConicBackend:
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(row0, nx)
         )
         q = np.zeros(nx)
-        if self.variables.gamma is not None:
-            q[lay.offset(len(lay._vars) - 1)] = 1.0
+        if self._gamma_index is not None:
+            q[lay.offset(self._gamma_index)] = 1.0
         return sp.csc_matrix((nx, nx)), q, Acon, np.concatenate(b), cones
 
     def solve(self, A, B, alpha: float, margin: float, solver: str = "CLARABEL") -> Answer:
@@ -234,8 +234,8 @@ class ConicBackend:
         if self.variables.Y is not None:
             Y = np.stack([lay.value(x, 1 + r + i) for i in range(len(self.variables.Y))])
         gamma = None
-        if self.variables.gamma is not None:
-            gamma = float(lay.value(x, len(lay._vars) - 1)[0, 0])
+        if self._gamma_index is not None:
+            gamma = float(lay.value(x, self._gamma_index)[0, 0])
         return Answer(label, outcome, native, X, M, Y, gamma, dt)
 
 

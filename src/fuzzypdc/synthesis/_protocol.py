@@ -115,14 +115,14 @@ class Solver:
         key = None if D is None else tuple(D.tolist())
         As, Bs, cs = (A, B, c) if D is None else _scale(c, A, B, D)
         attempts: list[Attempt] = []
-        self._last_certificate = None
-        spent = [0.0]
+        last = {"certificate": None, "time": 0.0}
 
         def attempt(kind: str, solver: str, margin: float):
             ans = self._backend(kind, cs, key).solve(As, Bs, rate, margin, solver)
-            spent[0] += ans.solve_time
+            last["time"] += ans.solve_time
             if ans.outcome in POINT_RETURNED and ans.X is not None:
-                design = self._certify(c, A, B, ans, D, margin)
+                design, cert = self._certify(c, A, B, ans, D, margin)
+                last["certificate"] = cert if cert is not None else last["certificate"]
                 attempts.append(
                     Attempt(ans.solver, margin, ans.outcome, ans.native, design is not None)
                 )
@@ -143,10 +143,11 @@ class Solver:
         if design is None and fallback and o.fallback:
             design, _ = attempt("cvxpy", o.fallback, o.margin)
         if design is None:
-            design = self._undetermined(c, attempts, self._last_certificate)
-        return self._done(design, attempts, spent[0], t0, D)
+            design = self._undetermined(c, attempts, last["certificate"])
+        return self._done(design, attempts, last["time"], t0, D)
 
-    def _certify(self, c: Conditions, A, B, ans, D, margin) -> Design | None:
+    def _certify(self, c: Conditions, A, B, ans, D, margin):
+        """``(design or None, certificate or None)`` of a returned point, on the original model."""
         X, M, Y = ans.X, ans.M, ans.Y
         if D is not None:
             X = D[:, None] * X * D[None, :]
@@ -155,17 +156,14 @@ class Solver:
         try:
             P = np.linalg.inv(X)
         except np.linalg.LinAlgError:
-            self._last_certificate = None
-            return None
+            return None, None
         P = 0.5 * (P + P.T)
         if not np.all(np.isfinite(P)):
-            self._last_certificate = None
-            return None
+            return None, None
         F = M @ P
         cert = check(c, A, B, F, P, Y=Y)
-        self._last_certificate = cert
         if not cert.passed:
-            return None
+            return None, cert
         o = c.options
         how = f"{ans.solver}" + ("" if margin == o.margin else f" at margin {margin:g}")
         note = (
@@ -188,7 +186,7 @@ class Solver:
             cost_bound=cert.cost_bound,
             solver=ans.solver,
             problem=c,
-        )
+        ), cert
 
     def _infeasible(self, c: Conditions, attempts) -> Design:
         o = c.options

@@ -52,7 +52,7 @@ References
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -89,7 +89,6 @@ class Conditions:
     groups: np.ndarray | None = None
     matching: str = "perfect"
     rho: np.ndarray | None = None
-    _frozen: bool = field(default=False, repr=False)
 
     def __post_init__(self) -> None:
         o = self.options
