@@ -53,7 +53,9 @@ def check_finite(name: str, arr: np.ndarray) -> np.ndarray:
 
 
 def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
-    """Refuse a non-positive (or negative, with ``allow_zero``) scalar."""
+    """Refuse a non-positive (or negative, with ``allow_zero``) scalar, or a boolean."""
+    if isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(f"{name}: expected a number but found the boolean {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:

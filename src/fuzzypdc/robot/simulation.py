@@ -17,9 +17,27 @@ from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.robot import _kernels
 from fuzzypdc.robot.kinematics import DifferentialDrive, pose_from_error, tracking_error, wrap_angle
 
-__all__ = ["SimulationResult", "simulate", "StageReference", "DEFAULT_DT"]
+__all__ = [
+    "SimulationResult",
+    "simulate",
+    "StageReference",
+    "DEFAULT_DT",
+    "MEMORY_BUDGET",
+    "MAX_POSITION_ERROR",
+    "MAX_HEADING_ERROR",
+    "record_bytes",
+    "check_record_size",
+]
 
 DEFAULT_DT = 1e-3  # [s] halving it changes the ISE of the default study by far less than 1 %
+
+#: Largest memory [bytes] one simulation may allocate for its reference samples and its record
+#: (4 GiB); `simulate` refuses a longer horizon, a smaller step or more robots before allocating.
+MEMORY_BUDGET = 4 * 2**30
+#: Largest initial position error ``|e_x|, |e_y|`` accepted [m] (a thousand kilometres).
+MAX_POSITION_ERROR = 1e6
+#: Largest initial heading error ``|e_theta|`` accepted [rad].
+MAX_HEADING_ERROR = 1e3
 
 _REFERENCE_FIELDS = ("t", "s", "x_R", "y_R", "theta_R", "v_R", "omega_R", "kappa")
 
@@ -90,8 +108,50 @@ class SimulationResult:
 
     @property
     def finite(self) -> np.ndarray:
-        """Per robot: whether the whole record is finite (a diverged run is not)."""
-        return np.isfinite(self.q).all(axis=(0, 2)) & np.isfinite(self.u).all(axis=(0, 2))
+        """Per robot: whether the whole record is finite (a diverged run is not).
+
+        Finite means that the poses, errors, commands and wheel speeds are finite numbers, and so
+        are their squares (the integrands of the ISE and the effort): a run whose error has grown
+        so large that ``e**2`` overflows is not finite.
+        """
+        ok = np.ones(self.q.shape[1], dtype=bool)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for arr in (self.q, self.e, self.u_cmd, self.u, self.wheels):
+                ok &= np.isfinite(arr * arr).all(axis=(0, 2))
+        return ok
+
+
+def record_bytes(
+    n_steps: int,
+    n_robots: int,
+    *,
+    batched_reference: bool = False,
+    record_every: int = 1,
+    noise: bool = False,
+) -> int:
+    """Bytes `simulate` allocates for ``n_steps`` steps of ``n_robots`` robots (an estimate).
+
+    The reference is sampled on the ``2 n_steps + 1`` stage times (eight float fields, per
+    robot when the reference is batched); the record keeps ``n_steps / record_every + 1`` steps
+    of 17 floats and one flag per robot; the generic loop writes every step before thinning.
+    """
+    stages = 2 * int(n_steps) + 1
+    per_stage = 8 * 8 * (int(n_robots) if batched_reference else 1) + 8
+    steps = int(n_steps) + 1
+    per_step = int(n_robots) * (17 * 8 + 1 + (24 if noise else 0))
+    return stages * per_stage + steps * per_step
+
+
+def check_record_size(n_steps: int, n_robots: int, *, where: str = "simulate", **kwargs) -> None:
+    """Refuse a simulation whose `record_bytes` exceed `MEMORY_BUDGET`, saying what to do."""
+    need = record_bytes(n_steps, n_robots, **kwargs)
+    if need > MEMORY_BUDGET:
+        raise InvalidInputError(
+            f"{where}: {n_steps} steps of {n_robots} robot(s) would need about "
+            f"{need / 2**30:.3g} GiB, more than the memory budget of "
+            f"{MEMORY_BUDGET / 2**30:g} GiB; shorten the horizon t_final, raise the step dt "
+            "or simulate fewer robots at once"
+        )
 
 
 def _sample_reference(reference, times):
@@ -174,9 +234,15 @@ def simulate(
     check_positive("t_final", t_final)
     e0 = check_finite("e0", as_array("e0", e0, ndim=(1, 2)))
     e0 = np.atleast_2d(e0)
-    if e0.shape[-1] != 3:
+    if e0.shape[-1] != 3 or e0.shape[0] < 1:
         raise InvalidInputError(f"e0: expected shape (3,) or (N, 3) but found {e0.shape}")
+    _check_e0_size(e0)
     n = e0.shape[0]
+    if t_final / dt > 1e12:
+        raise InvalidInputError(
+            f"t_final: {t_final} s with dt={dt} s is more than 1e12 steps; shorten the horizon "
+            "or raise the step"
+        )
     n_steps = int(round(t_final / dt))
     if n_steps < 1 or abs(n_steps * dt - t_final) > 1e-9 * max(1.0, t_final):
         raise InvalidInputError(
@@ -184,6 +250,9 @@ def simulate(
             f"try dt={t_final / max(1, n_steps):.6g}"
         )
     every = _check_record_every(record_every, n_steps)
+    check_record_size(
+        n_steps, n, record_every=every, noise=pose_noise_std is not None, where="t_final/dt"
+    )
     hold = controller.sample_time
     hold_every = None
     if hold is not None:
@@ -196,12 +265,12 @@ def simulate(
         hold_every = int(round(ratio))
     if pose_noise_std is not None:
         noise_std = as_array("pose_noise_std", pose_noise_std, ndim=1)
-        if noise_std.shape != (3,) or (noise_std < 0).any():
+        if noise_std.shape != (3,) or not np.isfinite(noise_std).all() or (noise_std < 0).any():
             raise InvalidInputError(
-                f"pose_noise_std: expected three non-negative numbers [m, m, rad] "
+                f"pose_noise_std: expected three finite non-negative numbers [m, m, rad] "
                 f"but found {pose_noise_std!r}"
             )
-        rng = np.random.default_rng(seed)
+        rng = np.random.default_rng(_check_seed(seed))
     else:
         noise_std = None
         rng = None
@@ -218,6 +287,15 @@ def simulate(
                 f"e0: the reference has {fields['v_R'].shape[1]} paths, so e0 must be (3,) "
                 f"or ({fields['v_R'].shape[1]}, 3), but found {e0.shape}"
             )
+    if batched_reference:
+        check_record_size(
+            n_steps,
+            n,
+            batched_reference=True,
+            record_every=every,
+            noise=noise_std is not None,
+            where="t_final/dt",
+        )
 
     q_R0 = np.stack(
         np.broadcast_arrays(fields["x_R"][0], fields["y_R"][0], fields["theta_R"][0]), axis=-1
@@ -261,10 +339,36 @@ def simulate(
     )
 
 
+def _check_e0_size(e0: np.ndarray) -> None:
+    """Refuse initial errors too large to mean a tracking error (their squares overflow)."""
+    pos = np.abs(e0[:, :2]).max()
+    head = np.abs(e0[:, 2]).max()
+    if pos > MAX_POSITION_ERROR or head > MAX_HEADING_ERROR:
+        raise InvalidInputError(
+            f"e0: expected |e_x|, |e_y| <= {MAX_POSITION_ERROR:g} m and |e_theta| <= "
+            f"{MAX_HEADING_ERROR:g} rad but found a largest |e_x|, |e_y| of {pos:g} m and "
+            f"|e_theta| of {head:g} rad; give the initial tracking error in metres and radians"
+        )
+
+
+def _check_seed(seed):
+    """``None`` or a whole number >= 0 (what `numpy.random.default_rng` accepts)."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, float)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidInputError(f"seed: expected None or a whole number >= 0 but found {seed!r}")
+    return int(seed)
+
+
 def _check_record_every(record_every, n_steps: int) -> int:
     try:
         every = int(record_every)
-        ok = every == record_every and every >= 1 and n_steps % every == 0
+        ok = (
+            not isinstance(record_every, bool)
+            and every == record_every
+            and every >= 1
+            and n_steps % every == 0
+        )
     except (TypeError, ValueError):
         ok = False
     if not ok:

@@ -7,6 +7,7 @@ Angles are in degrees in the file (``*_deg`` keys) and radians inside the code.
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
 from pathlib import Path
 
@@ -22,6 +23,11 @@ __all__ = [
     "TYPE1_EXTRA_KEYS",
     "type1_options",
     "start_options",
+    "SCHEMA",
+    "check_value",
+    "check_config",
+    "MAX_LENGTH",
+    "MAX_COUNT",
 ]
 
 DEFAULT_CONFIG: dict = {
@@ -179,53 +185,366 @@ animation = true
 
 
 def merge_config(base: dict, override: dict, *, source: str) -> dict:
-    """Merge ``override`` into a copy of ``base``; unknown tables or keys are `ConfigError`."""
+    """Merge ``override`` into a copy of ``base``; unknown tables or keys are `ConfigError`.
+
+    Every value of ``override`` is checked against the schema of its key (`check_value`): its
+    type, that it is finite, its sign and range, an integer where a count is meant, a string
+    from its allowed set, a list of the right length and element type.  Counts written as a
+    whole float (``n_paths = 200.0``) are stored as ``int``.
+    """
     out = copy.deepcopy(base)
+    if not isinstance(override, dict):
+        raise ConfigError(f"{source}: expected tables of keys but found {override!r}")
     for table, values in override.items():
         if table not in base:
             raise ConfigError(
                 f"{source}: unknown table [{table}]; accepted tables: {', '.join(base)}"
             )
         if not isinstance(values, dict):
-            raise ConfigError(f"{source}: [{table}] must be a table of keys, found {values!r}")
+            raise ConfigError(
+                f"{source}: [{table}] must be a table of keys, found {values!r}; write it as "
+                f"[{table}] followed by key = value lines"
+            )
         for key, value in values.items():
             if key not in base[table]:
                 raise ConfigError(
                     f"{source}: unknown key {key!r} in [{table}]; accepted keys: "
                     f"{', '.join(base[table])}"
                 )
-            default = base[table][key]
-            if (
-                isinstance(default, bool) != isinstance(value, bool)
-                or (isinstance(default, (int, float)) and not isinstance(value, (int, float)))
-                or (isinstance(default, str) and not isinstance(value, str))
-                or (isinstance(default, list) and not isinstance(value, list))
-            ):
-                raise ConfigError(
-                    f"{source}: [{table}] {key} = {value!r}: expected a value like "
-                    f"{default!r} ({type(default).__name__})"
-                )
-            out[table][key] = value
+            out[table][key] = check_value(table, key, value, source=source)
     return out
 
 
 def load_config(path=None) -> dict:
-    """The default configuration, overridden by the TOML file at ``path`` (if given)."""
+    """The default configuration, overridden by the TOML file at ``path`` (if given).
+
+    Every value is checked when the file is read (`check_value`), and so are the relations
+    between keys that `fuzzypdc.study.setup.study_setup` needs (a step no longer than the
+    horizon, a record within `fuzzypdc.robot.simulation.MEMORY_BUDGET`, a path that can be
+    built): a bad file is refused before any work, with a message naming the file, the table and
+    the key.
+
+    Raises
+    ------
+    ConfigError
+        A missing, unreadable or non-UTF-8 file, a directory, invalid TOML, an unknown table or
+        key, or a bad value.
+    """
     if path is None:
         return copy.deepcopy(DEFAULT_CONFIG)
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_bytes().decode("utf-8")
+        data = tomllib.loads(text)
     except FileNotFoundError:
         raise ConfigError(f"--config: no file {path}; `fuzzypdc init` writes an example") from None
+    except IsADirectoryError:
+        raise ConfigError(
+            f"--config {path}: is a directory, expected a TOML file; `fuzzypdc init` writes one"
+        ) from None
+    except PermissionError:
+        raise ConfigError(f"--config {path}: cannot be read (permission denied)") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); a study "
+            "configuration is TOML in UTF-8, as `fuzzypdc init` writes it"
+        ) from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
-    config = merge_config(DEFAULT_CONFIG, data, source=str(path))
-    if "type1" in data:
-        # read the design table now, so that a bad entry is reported with the file's name
-        type1_options(config["type1"], source=str(path))
-        start_options(config["type1"], source=str(path))
+    except OSError as exc:
+        raise ConfigError(f"--config {path}: cannot be read ({exc.strerror or exc})") from None
+    source = str(path)
+    config = merge_config(DEFAULT_CONFIG, data, source=source)
+    # read the design table now, so that a bad entry is reported with the file's name
+    type1_options(config["type1"], source=source)
+    start_options(config["type1"], source=source)
+    from fuzzypdc.study.setup import check_setup
+
+    check_setup(config, source=source)
     return config
+
+
+# --------------------------------------------------------------------------------------------
+# the schema: one checker per key
+# --------------------------------------------------------------------------------------------
+
+#: Largest absolute coordinate or position error accepted [m] (a thousand kilometres).
+MAX_LENGTH = 1e6
+#: Largest count of paths, errors, initial errors or grid samples accepted.
+MAX_COUNT = 1_000_000
+#: Largest seed accepted (numpy seeds are non-negative integers; this one fits in 63 bits).
+MAX_SEED = 2**63 - 1
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _number(
+    *, low: float | None = None, low_open: bool = False, high: float | None = None, note: str = ""
+):
+    """A finite real number in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
+    parts = []
+    if low is not None:
+        parts.append(f"{'>' if low_open else '>='} {low:g}")
+    if high is not None:
+        parts.append(f"<= {high:g}")
+    want = "a finite number" + (" " + " and ".join(parts) if parts else "") + note
+
+    def check(value):
+        if not _is_number(value) or not math.isfinite(value):
+            return None, want
+        if low is not None and (value < low or (low_open and value == low)):
+            return None, want
+        if high is not None and value > high:
+            return None, want
+        return float(value), None
+
+    return check
+
+
+def _count(*, low: int = 1, high: int = MAX_COUNT, what: str = "a whole number"):
+    want = f"{what} from {low} to {high}"
+
+    def check(value):
+        if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+            value = int(value)
+        if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+            return None, want
+        return value, None
+
+    return check
+
+
+def _bool(value):
+    if not isinstance(value, bool):
+        return None, "true or false"
+    return value, None
+
+
+def _one_of(choices):
+    want = "one of " + ", ".join(map(repr, choices))
+
+    def check(value):
+        if not isinstance(value, str) or value not in choices:
+            return None, want
+        return value, None
+
+    return check
+
+
+def _string(value):
+    if not isinstance(value, str):
+        return None, "a string"
+    return value, None
+
+
+def _numbers(n: int, item, want: str):
+    """A list of ``n`` entries, each checked by ``item`` (a `_number` checker)."""
+
+    def check(value):
+        if not isinstance(value, list) or len(value) != n:
+            return None, want
+        out = []
+        for v in value:
+            v, bad = item(v)
+            if bad is not None:
+                return None, want
+            out.append(v)
+        return out, None
+
+    return check
+
+
+def _interval(value):
+    want = f"[low, high]: two finite numbers with low <= high, |x| <= {MAX_LENGTH:g} [m]"
+    pair, bad = _numbers(2, _number(low=-MAX_LENGTH, high=MAX_LENGTH), want)(value)
+    if bad is not None or pair[0] > pair[1]:
+        return None, want
+    return pair, None
+
+
+def _control_points(value):
+    want = (
+        "[] (the paper's path of [path] label) or at least two [x, y] points, finite numbers "
+        f"with |x|, |y| <= {MAX_LENGTH:g} [m]"
+    )
+    if not isinstance(value, list):
+        return None, want
+    if not value:
+        return [], None
+    point = _numbers(2, _number(low=-MAX_LENGTH, high=MAX_LENGTH), want)
+    out = []
+    for p in value:
+        p, bad = point(p)
+        if bad is not None:
+            return None, want
+        out.append(p)
+    if len(out) < 2:
+        return None, want
+    return out, None
+
+
+def _names(choices, *, allow_empty: bool):
+    want = (
+        "a list of distinct names from "
+        + ", ".join(map(repr, choices))
+        + ("" if allow_empty else " (at least one)")
+    )
+
+    def check(value):
+        if (
+            not isinstance(value, list)
+            or (not value and not allow_empty)
+            or any(not isinstance(v, str) or v not in choices for v in value)
+            or len(set(value)) != len(value)
+        ):
+            return None, want
+        return list(value), None
+
+    return check
+
+
+def _lazy(name: str):
+    """A checker resolved on first use (the allowed sets live in modules imported late)."""
+
+    def check(value):
+        return _lazy_checkers()[name](value)
+
+    return check
+
+
+def _lazy_checkers() -> dict:
+    from fuzzypdc.study.scenarios import SCENARIO_NAMES
+    from fuzzypdc.study.setup import STUDY_CONTROLLERS
+    from fuzzypdc.synthesis import CONDITIONS, OBJECTIVES
+
+    return {
+        "controllers": _names(STUDY_CONTROLLERS, allow_empty=False),
+        "scenarios": _names(SCENARIO_NAMES, allow_empty=True),
+        "conditions": _one_of(CONDITIONS),
+        "objectives": _one_of(OBJECTIVES),
+    }
+
+
+_POSITIVE = _number(low=0.0, low_open=True)
+_ZERO_OR_MORE = _number(low=0.0)
+_SEED = _count(low=0, high=MAX_SEED, what="a whole number (seed)")
+
+#: The checker of every key of `DEFAULT_CONFIG`: ``value -> (normalised value, None)`` or
+#: ``(None, what was expected)``.
+SCHEMA: dict = {
+    "path": {
+        "label": _one_of(("a", "b", "c", "d")),
+        "control_points": _control_points,
+    },
+    "time_law": {
+        "kind": _one_of(("fixed", "fastest")),
+        "duration": _number(low=0.0, low_open=True, note=" [s]"),
+        "v_max": _number(low=0.0, low_open=True, note=" [m/s]"),
+        "omega_max": _number(low=0.0, low_open=True, note=" [rad/s]"),
+        "a_max": _number(low=0.0, low_open=True, note=" [m/s^2]"),
+    },
+    "robot": {
+        "wheel_radius": _number(low=0.0, low_open=True, note=" [m]"),
+        "half_track": _number(low=0.0, low_open=True, note=" [m]"),
+        "wheel_speed_max": _number(low=0.0, note=" [rad/s] (0 means no limit)"),
+    },
+    "simulation": {
+        "dt": _number(low=0.0, low_open=True, note=" [s]"),
+        "t_final": _number(low=0.0, note=" [s] (0 means the path's duration)"),
+        "e0": _numbers(
+            2,
+            _number(low=-MAX_LENGTH, high=MAX_LENGTH),
+            f"[e_x, e_y]: two finite numbers with |e| <= {MAX_LENGTH:g} [m]",
+        ),
+        "e0_theta_deg": _number(low=-180.0, high=180.0, note=" [deg] (a heading error)"),
+    },
+    "controllers": {"names": _lazy("controllers")},
+    "classical": {"zeta": _POSITIVE, "g": _POSITIVE},
+    "type1": {
+        # the values are read by `type1_options` and `start_options`; here only their types
+        "box": lambda v: (v, None) if isinstance(v, list) else (None, "a list of 3 numbers"),
+        "conditions": _lazy("conditions"),
+        "objective": _lazy("objectives"),
+        "decay_rate": _ZERO_OR_MORE,
+        "input_bound": _ZERO_OR_MORE,
+        "Q": lambda v: (v, None) if isinstance(v, list) else (None, "a list of 3 numbers"),
+        "R": lambda v: (v, None) if isinstance(v, list) else (None, "a list of 2 numbers"),
+        "start_decay_rate": _ZERO_OR_MORE,
+        "start_input_bound": _ZERO_OR_MORE,
+    },
+    "type2": {
+        "x_i": _interval,
+        "y_i": _interval,
+        "n_grid": _count(low=1, high=1000),
+        "weight_m": _number(low=0.0, high=1.0),
+    },
+    "robustness": {
+        "n_paths": _count(),
+        "n_errors": _count(),
+        "seed": _SEED,
+    },
+    "comparison": {
+        "scenarios": _lazy("scenarios"),
+        "n_initial": _count(),
+        "seed": _SEED,
+        "tuned": _bool,
+    },
+    "report": {"animation": _bool},
+}
+
+
+def check_value(table: str, key: str, value, *, source: str = "the configuration"):
+    """Check one value of the configuration against its key's schema and return it normalised.
+
+    Parameters
+    ----------
+    table, key : str
+        A key of `DEFAULT_CONFIG`.
+    value
+        The value read from the file (or set by a caller).
+    source : str
+        Where the value came from (the file), named in the message.
+
+    Returns
+    -------
+    The value, with whole-float counts as ``int`` and numbers as ``float``.
+
+    Raises
+    ------
+    ConfigError
+        The message names ``source``, the table, the key, what was expected, and what was found.
+    """
+    value_out, want = SCHEMA[table][key](value)
+    if want is not None:
+        raise ConfigError(
+            f"{source}: [{table}] {key} = {_shown(value)}: expected {want}; the default is "
+            f"{key} = {_shown(DEFAULT_CONFIG[table][key])}"
+        )
+    return value_out
+
+
+def check_config(config: dict, *, source: str = "the configuration") -> dict:
+    """Check every value of a whole configuration (as `load_config` returns, or edited).
+
+    Returns the configuration with its values normalised (a copy); raises `ConfigError` as
+    `check_value` does, or for a missing or unknown table or key.
+    """
+    return merge_config(DEFAULT_CONFIG, config, source=source)
+
+
+def _shown(value) -> str:
+    """TOML-like spelling of a value for messages (``true``, ``nan``, strings quoted)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if value != value else ("inf" if value > 0 else "-inf")
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_shown(v) for v in value) + "]"
+    return repr(value)
 
 
 # --------------------------------------------------------------------------------------------
