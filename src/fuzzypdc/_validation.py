@@ -8,7 +8,15 @@ import numpy as np
 
 from fuzzypdc.errors import InvalidInputError
 
-__all__ = ["as_array", "check_shape", "check_finite", "check_positive", "check_keywords"]
+__all__ = [
+    "as_array",
+    "check_shape",
+    "check_finite",
+    "check_positive",
+    "check_count",
+    "check_seed",
+    "check_keywords",
+]
 
 
 def as_array(name: str, value, *, ndim: int | Sequence[int] | None = None) -> np.ndarray:
@@ -64,6 +72,30 @@ def check_positive(name: str, value: float, *, allow_zero: bool = False) -> floa
         bound = ">= 0" if allow_zero else "> 0"
         raise InvalidInputError(f"{name}: expected a finite number {bound} but found {value!r}")
     return v
+
+
+def check_count(name: str, value, *, low: int = 1) -> int:
+    """A whole number ``>= low`` (a count): refuse ``2.5``, ``True``, NaN, strings.
+
+    A float with a whole value (``3.0``) is accepted and returned as ``int``.
+    """
+    ok = False
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        ok = True
+    elif isinstance(value, (float, np.floating)) and np.isfinite(value):
+        ok = float(value) == int(value)
+    if not ok or int(value) < low:
+        raise InvalidInputError(f"{name}: expected a whole number >= {low} but found {value!r}")
+    return int(value)
+
+
+def check_seed(name: str, value):
+    """``None`` or a whole number ``>= 0`` (what `numpy.random.default_rng` accepts)."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise InvalidInputError(f"{name}: expected None or a whole number >= 0 but found {value!r}")
+    return int(value)
 
 
 def check_keywords(where: str, given: dict, allowed: Sequence[str]) -> None:

@@ -38,7 +38,7 @@ from types import MappingProxyType
 import numpy as np
 from scipy.optimize import minimize
 
-from fuzzypdc._validation import as_array, check_finite, check_positive, check_shape
+from fuzzypdc._validation import as_array, check_count, check_finite, check_positive, check_shape
 from fuzzypdc.errors import InvalidInputError, PathError
 from fuzzypdc.robot.paths import (
     BezierCurve,
@@ -167,6 +167,16 @@ class UncertaintySet:
         nominal = dict(NOMINAL)
         for name, value in dict(self.nominal).items():
             _check_name("nominal", name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise InvalidInputError(
+                    f"nominal[{name!r}]: expected a number [{PARAMETER_UNITS[name]}] but found "
+                    f"{value!r}"
+                )
+            if not math.isfinite(float(value)):
+                raise InvalidInputError(
+                    f"nominal[{name!r}]: expected a finite number [{PARAMETER_UNITS[name]}] but "
+                    f"found {value!r}"
+                )
             nominal[name] = float(value)
         clean = {}
         for name in PARAMETERS:
@@ -353,9 +363,7 @@ def _check_name(where: str, name) -> None:
 
 
 def _check_count(name: str, n) -> int:
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise InvalidInputError(f"{name}: expected an integer >= 1 but found {n!r}")
-    return int(n)
+    return check_count(name, n)
 
 
 #: The paper's uncertainty families (SPEC section 7), angles in radians.

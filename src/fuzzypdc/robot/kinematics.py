@@ -56,7 +56,12 @@ class DifferentialDrive:
     def __post_init__(self):
         check_positive("wheel_radius", self.wheel_radius)
         check_positive("half_track", self.half_track)
-        if not (float(self.wheel_speed_max) > 0):
+        limit = self.wheel_speed_max
+        if (
+            isinstance(limit, (bool, np.bool_))
+            or not isinstance(limit, (int, float, np.number))
+            or not float(limit) > 0
+        ):
             raise InvalidInputError(
                 f"wheel_speed_max: expected a number > 0 (or inf for no limit) "
                 f"but found {self.wheel_speed_max!r}"

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fuzzypdc._validation import as_array, check_finite, check_positive
+from fuzzypdc._validation import as_array, check_finite, check_positive, check_seed
 from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.robot import _kernels
 from fuzzypdc.robot.kinematics import DifferentialDrive, pose_from_error, tracking_error, wrap_angle
@@ -270,7 +270,7 @@ def simulate(
                 f"pose_noise_std: expected three finite non-negative numbers [m, m, rad] "
                 f"but found {pose_noise_std!r}"
             )
-        rng = np.random.default_rng(_check_seed(seed))
+        rng = np.random.default_rng(check_seed("seed", seed))
     else:
         noise_std = None
         rng = None
@@ -349,15 +349,6 @@ def _check_e0_size(e0: np.ndarray) -> None:
             f"{MAX_HEADING_ERROR:g} rad but found a largest |e_x|, |e_y| of {pos:g} m and "
             f"|e_theta| of {head:g} rad; give the initial tracking error in metres and radians"
         )
-
-
-def _check_seed(seed):
-    """``None`` or a whole number >= 0 (what `numpy.random.default_rng` accepts)."""
-    if seed is None:
-        return None
-    if isinstance(seed, (bool, float)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InvalidInputError(f"seed: expected None or a whole number >= 0 but found {seed!r}")
-    return int(seed)
 
 
 def _check_record_every(record_every, n_steps: int) -> int:

@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fuzzypdc._validation import as_array, check_finite, check_positive
+from fuzzypdc._validation import (
+    as_array,
+    check_count,
+    check_finite,
+    check_positive,
+    check_seed,
+    check_shape,
+)
 from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.io import to_jsonable
 from fuzzypdc.robot.kinematics import DifferentialDrive
@@ -190,11 +197,12 @@ def initial_errors(n: int, *, seed: int = 0, box=E0_BOX, include_paper: bool = T
     -------
     numpy.ndarray, shape (n, 3)
     """
-    if int(n) < 1:
-        raise InvalidInputError(f"n: expected an integer >= 1 but found {n!r}")
-    rng = np.random.default_rng(seed)
-    b = np.asarray(box, dtype=float)
-    draws = rng.uniform(-b, b, size=(int(n), 3))
+    n = check_count("n", n)
+    rng = np.random.default_rng(check_seed("seed", seed))
+    b = check_finite("box", check_shape("box", as_array("box", box), (3,)))
+    if (b < 0).any():
+        raise InvalidInputError(f"box: expected three numbers >= 0 [m, m, rad] but found {box!r}")
+    draws = rng.uniform(-b, b, size=(n, 3))
     if include_paper:
         draws[0] = E0_PAPER
     return draws
@@ -228,7 +236,16 @@ def scenario_suite(
     -------
     tuple of Scenario
     """
+    if isinstance(names, str):
+        raise InvalidInputError(
+            f"names: expected a sequence of scenario names but found the string {names!r}; "
+            f"write [{names!r}]"
+        )
     names = list(SCENARIO_NAMES if names is None else names)
+    seed = check_seed("seed", seed)
+    if seed is None:
+        raise InvalidInputError("seed: expected a whole number >= 0 but found None")
+    n_initial = check_count("n_initial", n_initial)
     unknown = [n for n in names if n not in SCENARIO_NAMES]
     if unknown:
         raise InvalidInputError(

@@ -13,8 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-from fuzzypdc._validation import check_positive
-from fuzzypdc.errors import InvalidInputError
+from fuzzypdc._validation import check_count, check_positive
 from fuzzypdc.robot.controllers.base import FeedbackController
 
 __all__ = ["LQRController", "lqr_gain", "linearised_matrices"]
@@ -140,8 +139,7 @@ class LQRController(FeedbackController):
     def __post_init__(self):
         for key in ("q_x", "q_y", "q_theta", "r_v", "r_omega", "v_floor"):
             check_positive(key, getattr(self, key))
-        if int(self.n_grid) < 2:
-            raise InvalidInputError(f"n_grid: expected an integer >= 2 but found {self.n_grid!r}")
+        check_count("n_grid", self.n_grid, low=2)
         object.__setattr__(self, "_table", None)
 
     @property

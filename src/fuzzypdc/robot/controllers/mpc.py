@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fuzzypdc._validation import check_positive
+from fuzzypdc._validation import check_count, check_positive
 from fuzzypdc.errors import InvalidInputError, SolverError
 from fuzzypdc.robot.controllers.base import Controller
 from fuzzypdc.robot.kinematics import DifferentialDrive, pose_from_error
@@ -94,8 +94,8 @@ class MPCController(Controller):
     name: str = "mpc"
 
     def __post_init__(self):
-        if int(self.horizon) < 1:
-            raise InvalidInputError(f"horizon: expected an integer >= 1 but found {self.horizon!r}")
+        check_count("horizon", self.horizon)
+        check_count("max_iter", self.max_iter)
         check_positive("sample_time", self.sample_time)
         for key in ("q_x", "q_y", "q_theta", "r_v", "r_omega", "terminal_weight"):
             check_positive(key, getattr(self, key))
