@@ -114,9 +114,12 @@ CONFIG_CASES = [
     ("box-negative", "[type1]\nbox = [-0.2, 0.2, 90.0]", "[type1] box"),
     ("box-string", '[type1]\nbox = ["a", 0.2, 90.0]', "[type1] box"),
     ("box-angle-over-180", "[type1]\nbox = [0.2, 0.2, 270.0]", "[type1] box"),
+    ("box-bool", "[type1]\nbox = [true, 0.2, 90.0]", "[type1] box"),
+    ("box-number", "[type1]\nbox = 0.2", "[type1] box"),
     ("Q-short", "[type1]\nQ = [1.0, 2.0]", "[type1] Q"),
     ("Q-string", '[type1]\nQ = ["a", 1.0, 2.0]', "[type1] Q"),
     ("Q-negative", "[type1]\nQ = [-1.0, 1.0, 1.0]", "[type1] Q"),
+    ("Q-bool", "[type1]\nQ = [true, 1.0, 1.0]", "[type1] Q"),
     ("R-nan", "[type1]\nR = [nan, 0.01]", "[type1] R"),
     ("type1-unknown-key", "[type1]\ngain = 1.0", "gain"),
     # [type2]
@@ -515,6 +518,9 @@ API_CASES = [
     ("family-grid-fraction", lambda: _uncertainty().grid(2.5), "n"),
     ("family-random-bool", lambda: _uncertainty().random(True), "n"),
     ("family-scaled-negative", lambda: _uncertainty().scaled(-1.0), "factor"),
+    ("family-seed-negative", lambda: _uncertainty().random(3, seed=-1), "seed"),
+    ("family-interval-bool", lambda: _uncertainty({"x_i": (True, 1.1)}), "x_i"),
+    ("family-interval-triple", lambda: _uncertainty({"x_i": (0.8, 0.9, 1.1)}), "x_i"),
     # scenario_suite, initial_errors
     ("suite-unknown", lambda: _suite(["nope"]), "names"),
     ("suite-string", lambda: _suite("paper_a"), "names"),

@@ -38,7 +38,14 @@ from types import MappingProxyType
 import numpy as np
 from scipy.optimize import minimize
 
-from fuzzypdc._validation import as_array, check_count, check_finite, check_positive, check_shape
+from fuzzypdc._validation import (
+    as_array,
+    check_count,
+    check_finite,
+    check_positive,
+    check_seed,
+    check_shape,
+)
 from fuzzypdc.errors import InvalidInputError, PathError
 from fuzzypdc.robot.paths import (
     BezierCurve,
@@ -183,7 +190,10 @@ class UncertaintySet:
             if name not in self.intervals:
                 continue
             try:
-                lo, hi = (float(v) for v in self.intervals[name])
+                pair = tuple(self.intervals[name])
+                if any(isinstance(v, (bool, np.bool_, str)) for v in pair):
+                    raise TypeError("not numbers")
+                lo, hi = (float(v) for v in pair)
             except (TypeError, ValueError) as exc:
                 raise InvalidInputError(
                     f"intervals[{name!r}]: expected (low, high) numbers but found "
@@ -291,7 +301,7 @@ class UncertaintySet:
         numpy.ndarray, shape (n, 9)
         """
         n = _check_count("n", n)
-        rng = np.random.default_rng(seed)
+        rng = np.random.default_rng(check_seed("seed", seed))
         out = np.tile(self.nominal_vector(), (n, 1))
         u = rng.uniform(size=(n, len(self.names)))
         out[:, [_INDEX[k] for k in self.names]] = self.low + u * (self.high - self.low)

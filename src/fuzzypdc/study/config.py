@@ -616,8 +616,8 @@ def type1_options(table: dict, *, source: str = "the configuration") -> tuple[np
             opts[name] = value
     if "decay_rate" in opts and opts.get("objective") == "max-decay":
         raise ConfigError(
-            f"{source}: [{_TABLE}] decay_rate = {t['decay_rate']!r}: a fixed decay rate cannot "
-            "be combined with objective = 'max-decay' (which finds the largest one); set "
+            f"{source}: [{_TABLE}] decay_rate = {_shown(t['decay_rate'])}: a fixed decay rate "
+            "cannot be combined with objective = 'max-decay' (which finds the largest one); set "
             "decay_rate = 0.0 or choose another objective"
         )
     return box, opts
@@ -661,8 +661,10 @@ def _type1_table(table, source: str, option_names) -> dict:
 def _box(value, source: str) -> np.ndarray:
     from fuzzypdc.robot.tracking import check_box
 
-    where = f"{source}: [{_TABLE}] box = {value!r}"
+    where = f"{source}: [{_TABLE}] box = {_shown(value)}"
     try:
+        if not isinstance(value, (list, tuple)) or not all(_is_number(v) for v in value):
+            raise TypeError("not a list of numbers")
         if len(value) != 3:
             raise ConfigError(f"{where}: expected [e_x m, e_y m, e_theta deg] (3 numbers)")
         return check_box([float(value[0]), float(value[1]), np.deg2rad(float(value[2]))])
@@ -679,7 +681,7 @@ def _box(value, source: str) -> np.ndarray:
 def _choice(source: str, key: str, value, choices) -> str:
     if value not in choices:
         raise ConfigError(
-            f"{source}: [{_TABLE}] {key} = {value!r}: expected one of {', '.join(choices)}"
+            f"{source}: [{_TABLE}] {key} = {_shown(value)}: expected one of {', '.join(choices)}"
         )
     return value
 
@@ -691,18 +693,21 @@ def _non_negative(source: str, key: str, value) -> float:
         v = float("nan")
     if isinstance(value, bool) or not np.isfinite(v) or v < 0:
         raise ConfigError(
-            f"{source}: [{_TABLE}] {key} = {value!r}: expected a finite number >= 0 (0 means none)"
+            f"{source}: [{_TABLE}] {key} = {_shown(value)}: expected a finite number >= 0 "
+            "(0 means none)"
         )
     return v
 
 
 def _diagonal(source: str, key: str, value, n: int) -> np.ndarray:
     try:
-        d = np.asarray(value, dtype=float)
+        numbers = isinstance(value, (list, tuple)) and all(_is_number(v) for v in value)
+        d = np.asarray(value, dtype=float) if numbers else None
     except (TypeError, ValueError):
         d = None
     if d is None or d.shape != (n,) or not np.all(np.isfinite(d)) or np.any(d < 0):
         raise ConfigError(
-            f"{source}: [{_TABLE}] {key} = {value!r}: expected {n} finite diagonal weights >= 0"
+            f"{source}: [{_TABLE}] {key} = {_shown(value)}: expected {n} finite diagonal "
+            "weights >= 0"
         )
     return d
