@@ -141,6 +141,7 @@ CONFIG_CASES = [
     ("n_paths-nan", "[robustness]\nn_paths = nan", "[robustness] n_paths"),
     ("n_paths-huge", "[robustness]\nn_paths = 1e12", "[robustness] n_paths"),
     ("n_errors-zero", "[robustness]\nn_errors = 0", "[robustness] n_errors"),
+    ("robustness-over-budget", "[robustness]\nn_paths = 100000\nn_errors = 100", "n_paths"),
     ("robustness-seed-negative", "[robustness]\nseed = -1", "[robustness] seed"),
     ("robustness-seed-fraction", "[robustness]\nseed = 1.5", "[robustness] seed"),
     # [comparison]
@@ -172,7 +173,8 @@ def test_a_bad_config_value_is_refused_naming_the_file_table_and_key(tmp_path, t
     assert str(path) in message
     assert fragment in message
     assert any(
-        word in message for word in ("expected", "unknown", "give", "try", "shorten", "set", "must")
+        word in message
+        for word in ("expected", "unknown", "give", "try", "shorten", "lower", "set", "must")
     )
 
 

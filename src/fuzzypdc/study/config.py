@@ -2,6 +2,14 @@
 
 The accepted tables and keys are the defaults below; `fuzzypdc init` writes them, commented.
 Angles are in degrees in the file (``*_deg`` keys) and radians inside the code.
+
+Every value is checked when the file is read (`SCHEMA`, `check_value`): numbers are finite, with
+their sign and range, counts are whole numbers (``n_paths = 2.5`` is refused, ``200.0`` reads as
+200), booleans are ``true``/``false``, strings come from their allowed sets, lists have their
+length and element type.  Then the relations between keys are checked
+(`fuzzypdc.study.setup.check_setup`): a step no longer than the horizon, a simulation record
+within `fuzzypdc.robot.simulation.MEMORY_BUDGET`, a path that can be built.  Every message names
+the file, the table and the key, what was expected and what was found.
 """
 
 from __future__ import annotations

@@ -148,6 +148,22 @@ def _horizon(config: dict, reference: Reference, source: str) -> tuple[float, fl
             f"more than the memory budget of {MEMORY_BUDGET / 2**30:g} GiB; shorten the horizon "
             f"(at most about {MEMORY_BUDGET / need * horizon:.3g} s with this dt) or raise dt"
         )
+    if "type2" in config["controllers"]["names"]:
+        # the robustness section simulates n_paths x n_errors robots at once, each on its own
+        # path of the family, over the path's duration
+        rob = config["robustness"]
+        robots = int(rob["n_paths"]) * int(rob["n_errors"])
+        need = record_bytes(
+            int(min(reference.duration / dt, 1e15)) + 1, robots, batched_reference=True
+        )
+        if need > MEMORY_BUDGET:
+            raise ConfigError(
+                f"{source}: [robustness] n_paths = {rob['n_paths']} x n_errors = "
+                f"{rob['n_errors']} robots over the path's {reference.duration:g} s with "
+                f"[simulation] dt = {dt:g} s would need about {need / 2**30:.3g} GiB, more than "
+                f"the memory budget of {MEMORY_BUDGET / 2**30:g} GiB; lower n_paths or n_errors, "
+                "or raise dt"
+            )
     # a whole number of steps that covers the horizon (the fastest time law's duration is
     # not a multiple of dt)
     t_final = float(np.ceil(horizon / dt - 1e-9) * dt)
