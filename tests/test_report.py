@@ -4,7 +4,8 @@ The study runs once per module on a small configuration (one controller, coarse 
 animation).  The page is opened in real headless chromium driven over the DevTools protocol on a
 pipe (``--remote-debugging-pipe``: file descriptors 3 and 4, messages separated by NUL bytes), so
 no port, no websocket client and no browser library are needed.  CI installs chromium; when it is
-missing the browser test fails and says so.
+missing, the test installs Debian's chromium itself when it runs as root with apt-get (a fresh
+machine of CI's kind), and otherwise skips with the reason (it fails instead under CI).
 """
 
 from __future__ import annotations
@@ -215,15 +216,73 @@ def test_force_replaces_only_after_success(report, small_config, tmp_path, capsy
 # ------------------------------------------------------------------------- the browser
 
 
-def _chromium() -> str:
-    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+#: Names a Chromium-family browser goes by on PATH.
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+#: Seconds allowed for ``apt-get update`` plus ``apt-get install chromium``.
+INSTALL_TIMEOUT = 900.0
+_installed: dict = {}
+
+
+def _find_browser() -> str | None:
+    for name in BROWSERS:
         found = shutil.which(name)
         if found:
             return found
-    pytest.fail(
-        "chromium was not found on PATH (looked for chromium, chromium-browser, google-chrome); "
-        "the report test needs a real browser: apt-get install chromium (CI's .ci/run does)"
-    )
+    return None
+
+
+def _browser_required() -> bool:
+    """CI must run the browser test: there a missing browser fails instead of skipping."""
+    return bool(os.environ.get("FUZZYPDC_REQUIRE_BROWSER") or os.environ.get("CI"))
+
+
+def _install_chromium() -> str:
+    """Install Debian's chromium with apt-get (root only); return what was tried and said."""
+    if "log" in _installed:  # once per session, whatever the outcome
+        return _installed["log"]
+    log = []
+    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+    for cmd in (
+        ["apt-get", "update", "-qq"],
+        ["apt-get", "install", "-y", "-qq", "-o", "DPkg::Lock::Timeout=300", "chromium"],
+    ):
+        try:
+            done = subprocess.run(
+                cmd, env=env, capture_output=True, text=True, timeout=INSTALL_TIMEOUT
+            )
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            log.append(f"{' '.join(cmd)}: {exc}")
+            break
+        if done.returncode != 0:
+            log.append(f"{' '.join(cmd)} exited {done.returncode}: {done.stderr.strip()[-500:]}")
+            break
+    _installed["log"] = "; ".join(log)
+    return _installed["log"]
+
+
+def _chromium() -> str:
+    """A headless-capable browser: found on PATH, or installed with apt-get when root.
+
+    Without one (not root, no apt-get, or the install failed) the test is skipped with the
+    reason, except under CI (``CI`` or ``FUZZYPDC_REQUIRE_BROWSER`` set), where it fails.
+    """
+    found = _find_browser()
+    if found:
+        return found
+    can_install = hasattr(os, "geteuid") and os.geteuid() == 0 and shutil.which("apt-get")
+    why = "no chromium on PATH (looked for " + ", ".join(BROWSERS) + ")"
+    if can_install:
+        log = _install_chromium()
+        found = _find_browser()
+        if found:
+            return found
+        why += f"; apt-get install chromium failed: {log or 'no browser on PATH afterwards'}"
+    else:
+        why += "; not root with apt-get, so the test cannot install it"
+    why += "; install it (Debian: apt-get install chromium) to run the browser test"
+    if _browser_required():
+        pytest.fail(why)
+    pytest.skip(why)
 
 
 class DevTools:

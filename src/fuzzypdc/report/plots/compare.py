@@ -12,17 +12,9 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["metric_bars", "metric_panel", "trajectories_overlay"]
+from fuzzypdc.report.plots.labels import metric_label, metric_name
 
-_LABELS = {
-    "ise": "ISE [m²s, rad²s]",
-    "effort": "effort ∫(u-u_R)ᵀ(u-u_R)dt",
-    "smoothness": "TV(v) + TV(ω)",
-    "saturation_time": "wheel saturation time [s]",
-    "iae": "IAE",
-    "final_error": "final |e|",
-    "settling_time": "settling time [s]",
-}
+__all__ = ["metric_bars", "metric_panel", "trajectories_overlay"]
 
 
 def _rows(result):
@@ -62,7 +54,7 @@ def _bars(ax, result, metric, scenarios, controllers, log):
             label=name,
         )
     ax.set_xticks(x, scen, rotation=30, ha="right")
-    ax.set_ylabel(_LABELS.get(metric, metric))
+    ax.set_ylabel(metric_label(metric))
     if log and np.nanmax(np.where(mean > 0, mean, np.nan), initial=0) > 0:
         ax.set_yscale("log")
     ax.grid(axis="y", alpha=0.3)
@@ -100,7 +92,7 @@ def metric_bars(
     fig = Figure(figsize=(9, 4), layout="constrained")
     ax = fig.subplots()
     _bars(ax, result, metric, scenarios, controllers, log)
-    ax.set_title(f"{metric} per scenario (mean, whiskers min-max over initial errors)")
+    ax.set_title(f"{metric_name(metric)} per scenario (mean, whiskers min-max over initial errors)")
     ax.legend(ncol=4, fontsize="small")
     if path is not None:
         fig.savefig(path)

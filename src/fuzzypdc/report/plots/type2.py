@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from fuzzypdc.report.plots.labels import metric_label
 from fuzzypdc.report.plots.study import controller_color
 
 __all__ = [
@@ -17,17 +18,6 @@ __all__ = [
     "plot_metric_boxes",
     "plot_feasibility_map",
 ]
-
-_METRIC_LABELS = {
-    "ise": "ISE",
-    "iae": "IAE",
-    "effort": "effort",
-    "tv_v": "TV(v) [m/s]",
-    "tv_omega": "TV(omega) [rad/s]",
-    "peak_wheel_acceleration": "peak wheel acc. [rad/s^2]",
-    "settling_time": "settling time [s]",
-    "time_outside_certified": "time outside certified [s]",
-}
 
 
 def plot_envelopes(envelopes: dict, *, nominal=None) -> Figure:
@@ -133,7 +123,7 @@ def plot_metric_boxes(metrics: dict, names, *, controllers=None) -> Figure:
             ax.set_xticks(range(1, len(labels) + 1), labels, rotation=30, fontsize=7)
         else:
             ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
-        ax.set_title(_METRIC_LABELS.get(m, m), fontsize=9)
+        ax.set_title(metric_label(m), fontsize=9)
         ax.grid(alpha=0.3, axis="y")
     for ax in axes[len(names) :]:
         ax.set_visible(False)

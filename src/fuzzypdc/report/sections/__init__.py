@@ -10,6 +10,7 @@ from __future__ import annotations
 from fuzzypdc.report.folder import ReportFolder
 from fuzzypdc.report.sections.checks import checks_report
 from fuzzypdc.report.sections.comparison import comparison_report
+from fuzzypdc.report.sections.context import study_context
 from fuzzypdc.report.sections.reference import reference_report
 from fuzzypdc.report.sections.tracking import tracking_report
 from fuzzypdc.report.sections.type1 import type1_report
@@ -26,14 +27,17 @@ def render_sections(study: StudyResult, folder: ReportFolder) -> list:
     -------
     list of fuzzypdc.report.html.Section
     """
-    sections = [reference_report(study.reference, folder)]
+    context = study_context(study.config, study.setup)
+    sections = [reference_report(study.reference, folder, context, study.setup.reference.curve)]
     if study.type1 is not None:
         sections.append(type1_report(study.type1, study.config, folder))
     if study.type2 is not None:
-        sections.extend(type2_report(study.type2, study.setup, folder))
+        sections.extend(type2_report(study.type2, study.setup, folder, context))
     animation = bool(study.config["report"]["animation"])
-    sections.append(tracking_report(study.tracking, study.setup, folder, animation=animation))
+    sections.append(
+        tracking_report(study.tracking, study.setup, folder, context, animation=animation)
+    )
     if study.comparison is not None:
         sections.append(comparison_report(study.comparison, folder))
-    sections.append(checks_report(study.checks, folder))
+    sections.append(checks_report(study.checks, folder, context, box=study.config["type1"]["box"]))
     return sections

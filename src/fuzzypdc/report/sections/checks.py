@@ -1,16 +1,37 @@
-"""Report section: the paper's numbers against this run's, and the verdict on its claim."""
+"""Report section: the paper's numbers against this run's, and the verdict on its claim.
+
+The paper's quoted numbers (speed extremes, printed matrices, pole ranges) are for its path (a)
+with the 1 s time law on the error box (0.2 m, 0.2 m, 90 deg); they are compared only when the
+configuration is that one, and the section says so otherwise.  The claim "type-2 beats type-1
+beats classical" is judged on whatever ran.
+"""
 
 from __future__ import annotations
 
 from fuzzypdc.report.folder import ReportFolder
 from fuzzypdc.report.html import Section, Table
+from fuzzypdc.report.sections.context import StudyContext
 from fuzzypdc.study.sections import ChecksResult
 
-__all__ = ["checks_report", "claim_text", "pole_rows"]
+__all__ = ["checks_report", "claim_text", "pole_rows", "poles_title"]
+
+#: The error box of the paper's T-S model, ``[|e_x| m, |e_y| m, |e_theta| deg]``.
+PAPER_BOX = (0.2, 0.2, 90.0)
+#: The designs of the pole figure, by name.
+_DESIGN_NAMES = {"type1": "type-1", "type2": "type-2"}
 
 
-def checks_report(result: ChecksResult, folder: ReportFolder) -> Section:
-    """Reference extremes, the printed matrices, the pole ranges and the closed-loop poles."""
+def checks_report(
+    result: ChecksResult, folder: ReportFolder, context: StudyContext, *, box=PAPER_BOX
+) -> Section:
+    """Reference extremes, the printed matrices, the pole ranges and the closed-loop poles.
+
+    The paper's numbers appear only when ``context.paper_numbers_apply`` (the printed matrices
+    also need the paper's error box: ``box``, the configured ``[type1] box``, equal to
+    `PAPER_BOX`); otherwise the section is the verdict on the claim and the design poles.
+    """
+    if not context.paper_numbers_apply:
+        return _claim_only(result, folder, context)
     paper, ours = result.reference["paper"], result.reference["ours"]
     tables = [
         folder.table(
@@ -37,7 +58,12 @@ def checks_report(result: ChecksResult, folder: ReportFolder) -> Section:
         "rule-sum index are corrected. The paper's initial heading error '-6' is read as "
         "-6 degrees: -6 rad lies outside |e_theta| <= pi/2, where the model is exact.",
     ]
-    if result.paper_matrices is not None:
+    if result.paper_matrices is not None and tuple(map(float, box)) != PAPER_BOX:
+        paragraphs.append(
+            "The paper's printed P and F are not tested: they belong to its error box "
+            f"(0.2 m, 0.2 m, 90 deg), and this run's T-S model uses [type1] box = {list(box)}."
+        )
+    elif result.paper_matrices is not None:
         tables.append(
             folder.table(
                 Table(
@@ -78,28 +104,60 @@ def checks_report(result: ChecksResult, folder: ReportFolder) -> Section:
                 "check_poles",
             )
         )
-    figures = []
-    if result.analyses:
-        from fuzzypdc.report.plots.study import plot_poles
-
-        figures.append(
-            folder.figure(
-                plot_poles(
-                    result.analyses, title="location of the closed-loop poles, type-1 and type-2"
-                ),
-                "poles_type1_type2",
-                "Local loops A_i - B_i F_i (red) and every pair A_i - B_i F_j (grey) of the type-1 "
-                "tracking design and of the type-2 design (on the family's outer bounds), the "
-                "paper's 'location of roots' figures.",
-            )
-        )
     return Section(
         "Checked against the paper",
         verdict=claim_text(result.claim),
         paragraphs=paragraphs,
         tables=tables,
-        figures=figures,
+        figures=_pole_figures(result, folder, paper=True),
     )
+
+
+def _claim_only(result: ChecksResult, folder: ReportFolder, context: StudyContext) -> Section:
+    """The section for a configuration the paper's numbers do not describe."""
+    what = []
+    if context.paper_label != "a":
+        what.append(f"this run studies {context.path_name}")
+    if not context.paper_time_law:
+        what.append("its time law is not the paper's (fixed, 1 s)")
+    return Section(
+        "The paper's claim on this configuration",
+        verdict=claim_text(result.claim),
+        paragraphs=[
+            "The paper's quoted numbers (speed extremes, printed P and F, pole ranges) are for "
+            "its path (a) with the 1 s time law, and "
+            + "; ".join(what)
+            + ", so they are not compared here. The paper's claim 'type-2 beats type-1 beats "
+            f"classical' is judged on this run: {context.path_name} from {context.start_text}."
+        ],
+        figures=_pole_figures(result, folder, paper=False),
+    )
+
+
+def poles_title(designs) -> str:
+    """Title of the pole figure for the designs that have poles (``"type1"``, ``"type2"``)."""
+    names = [_DESIGN_NAMES.get(d, d) for d in designs]
+    return "location of the closed-loop poles, " + " and ".join(names)
+
+
+def _pole_figures(result: ChecksResult, folder: ReportFolder, *, paper: bool) -> list:
+    if not result.analyses:
+        return []
+    from fuzzypdc.report.plots.study import plot_poles
+
+    names = list(result.analyses)
+    which = {
+        "type1": "the type-1 tracking design",
+        "type2": "the type-2 design (on the family's outer bounds)",
+    }
+    caption = (
+        "Local loops A_i - B_i F_i (red) and every pair A_i - B_i F_j (grey) of "
+        + " and of ".join(which.get(n, n) for n in names)
+        + (", the paper's 'location of roots' figures." if paper else ".")
+    )
+    # both designs: the paper's figure (README image); one alone: not the type-1 section's stem
+    stem = "poles_type1_type2" if names == ["type1", "type2"] else "poles_checks_" + "_".join(names)
+    return [folder.figure(plot_poles(result.analyses, title=poles_title(names)), stem, caption)]
 
 
 def pole_rows(result: ChecksResult) -> list:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fuzzypdc.report.folder import ReportFolder
 from fuzzypdc.report.html import Section, Table
+from fuzzypdc.report.plots.labels import metric_label, metric_name
 from fuzzypdc.study.compare import RANKED_METRICS
 from fuzzypdc.study.sections import SuiteResult
 
@@ -28,7 +29,7 @@ def comparison_report(result: SuiteResult, folder: ReportFolder) -> Section:
         folder.table(
             Table(
                 "Mean rank over the scenarios (1 = best)",
-                ["controller", *RANKED_METRICS],
+                ["controller", *(f"{metric_name(m)} (rank)" for m in RANKED_METRICS)],
                 [[n, *[ranks[n][m] for m in RANKED_METRICS]] for n in names],
             ),
             "comparison_ranks",
@@ -90,7 +91,8 @@ def _metric_table(result: SuiteResult, metric: str) -> Table:
             row.append("failed" if mean is None else f"{mean:.4g} ({r['rank'][metric]})")
         rows.append(row)
     return Table(
-        f"{metric}: mean over {result.n_initial} initial errors (rank among controllers)",
+        f"{metric_label(metric)}: mean over {result.n_initial} initial errors "
+        "(rank among controllers)",
         ["scenario", *result.names],
         rows,
     )

@@ -1,4 +1,4 @@
-"""Report section: every controller from the paper's initial error on the studied path."""
+"""Report section: every controller from the configured initial error on the configured path."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ import numpy as np
 
 from fuzzypdc.report.folder import ReportFolder
 from fuzzypdc.report.html import Figure, Section, Table
+from fuzzypdc.report.plots.labels import metric_label
+from fuzzypdc.report.sections.context import StudyContext
 from fuzzypdc.study.sections import TrackingResult
 from fuzzypdc.study.setup import StudySetup
 
@@ -28,7 +30,12 @@ _COLUMNS = (
 
 
 def tracking_report(
-    result: TrackingResult, setup: StudySetup, folder: ReportFolder, *, animation: bool
+    result: TrackingResult,
+    setup: StudySetup,
+    folder: ReportFolder,
+    context: StudyContext,
+    *,
+    animation: bool,
 ) -> Section:
     """The metrics table, trajectories, errors and commands (and the animation when asked)."""
     from fuzzypdc.report.plots.study import plot_commands, plot_errors, plot_trajectories
@@ -45,15 +52,19 @@ def tracking_report(
                 np.rad2deg(m["max_abs_error"]["e_theta"]),
             ]
         )
-    header = ["controller", *_COLUMNS, "max|e_x| [m]", "max|e_y| [m]", "max|e_theta| [deg]"]
+    header = [
+        "controller",
+        *map(metric_label, _COLUMNS),
+        *map(metric_label, ("max_abs_e_x", "max_abs_e_y", "max_abs_e_theta_deg")),
+    ]
     best = result.best("ise")
-    e0 = setup.e0
-    start = f"e0 = ({e0[0]:g} m, {e0[1]:g} m, {np.rad2deg(e0[2]):g} deg)"
+    start = context.start_text
     figs = [
         folder.figure(
             plot_trajectories(result.simulations, result.sample),
             "trajectories",
-            "The robots' trajectories over the reference path, heading drawn as arrows.",
+            f"The robots' trajectories over {context.path_name} from {start}, heading drawn "
+            "as arrows.",
         ),
         folder.figure(
             plot_errors(result.simulations, box=result.box, title=f"tracking errors from {start}"),
@@ -76,17 +87,24 @@ def tracking_report(
                 caption="Animation: every controller's robot following the path.",
             )
         )
+    unit_note = (
+        "ISE = int (e_x^2 + e_y^2 + e_theta^2) dt (m and rad, rad counted as dimensionless); "
+        "effort = int |u - (v_R, omega_R)|^2 dt."
+    )
+    paper_note = (
+        " The paper prints the initial heading error as '-6' without a unit; -6 rad lies "
+        "outside the region |e_theta| <= pi/2 where the fuzzy model is exact, so we read "
+        "degrees."
+        if context.paper_start
+        else " This is the configured initial error, not the paper's (-0.1 m, -0.1 m, -6 deg)."
+    )
     return Section(
-        "Tracking from the paper's initial error",
+        f"Tracking from {context.start_name}",
         verdict=f"Lowest ISE on this scenario: <b>{best}</b> "
         f"({result.entries[best]['metrics']['ise']:.4g}).",
         paragraphs=[
-            f"Every controller tracks the same reference from {start} with RK4 at "
-            f"dt = {setup.dt:g} s over {setup.t_final:g} s. "
-            "The paper prints the initial heading error as '-6' without a unit; -6 rad lies "
-            "outside the region |e_theta| <= pi/2 where the fuzzy model is exact, so we read "
-            "degrees. ISE = int (e_x^2 + e_y^2 + e_theta^2) dt (m and rad); effort = "
-            "int |u - (v_R, omega_R)|^2 dt."
+            f"Every controller tracks {context.path_name} from {start} with RK4 at "
+            f"dt = {setup.dt:g} s over {setup.t_final:g} s.{paper_note} {unit_note}"
         ],
         tables=[folder.table(Table("Metrics per controller", header, rows), "metrics")],
         figures=figs,

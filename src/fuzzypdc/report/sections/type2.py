@@ -4,25 +4,24 @@ from __future__ import annotations
 
 from fuzzypdc.report.folder import ReportFolder
 from fuzzypdc.report.html import Section, Table
+from fuzzypdc.report.plots.labels import metric_label, metric_name
+from fuzzypdc.report.sections.context import StudyContext
 from fuzzypdc.study.robustness import STUDY_METRICS, RobustnessResult, Type2Result
 from fuzzypdc.study.setup import StudySetup
 
 __all__ = ["type2_report", "closing_note"]
 
-_LABELS = {
-    "ise": "ISE",
-    "iae": "IAE",
-    "effort": "control effort",
-    "tv_v": "TV(v)",
-    "tv_omega": "TV(omega)",
-    "peak_wheel_acceleration": "peak wheel acceleration",
-    "settling_time": "settling time",
-    "time_outside_certified": "time outside the certified region",
-}
 
-
-def type2_report(result: Type2Result, setup: StudySetup, folder: ReportFolder) -> list:
+def type2_report(
+    result: Type2Result,
+    setup: StudySetup,
+    folder: ReportFolder,
+    context: StudyContext | None = None,
+) -> list:
     """Two sections: the type-2 design (with the other two fuzzy designs), and the robustness.
+
+    ``context`` (the configured path and start) words the initial errors; without it they are
+    called "e0".
 
     Returns
     -------
@@ -36,6 +35,12 @@ def type2_report(result: Type2Result, setup: StudySetup, folder: ReportFolder) -
     )
 
     rr, fmap = result.study, result.feasibility
+    if context is None:
+        start = "e0"
+    elif context.paper_start:
+        start = "the paper's e0"
+    else:
+        start = f"the configured {context.start_text}"
     figs_design = [
         folder.figure(
             plot_envelopes(result.envelopes, nominal=result.nominal_sample),
@@ -78,7 +83,7 @@ def type2_report(result: Type2Result, setup: StudySetup, folder: ReportFolder) -
             verdict=closing_note(rr),
             paragraphs=[
                 f"{rr.n_paths} paths drawn uniformly (seed {rr.seed}) from the start-point box "
-                f"and {rr.n_errors} initial errors each (the paper's e0 and seeded draws in half "
+                f"and {rr.n_errors} initial errors each ({start} and seeded draws in half "
                 "the error box), simulated in one batched call per controller with RK4 at "
                 f"dt = {setup.dt:g} s. A run is outside its certified region when V = e' P e "
                 "exceeds the level of the largest level set inside the error box, or when a "
@@ -160,12 +165,10 @@ def _study_table(rr: RobustnessResult) -> Table:
         f"Robustness over {rr.n_paths} x {rr.n_errors} runs: medians, and certified-region exits",
         [
             "controller",
-            "ISE",
-            "IAE",
-            "effort",
-            "TV(v) [m/s]",
-            "TV(omega) [rad/s]",
-            "peak wheel acc. [rad/s^2]",
+            *(
+                f"median {metric_label(k)}"
+                for k in ("ise", "iae", "effort", "tv_v", "tv_omega", "peak_wheel_acceleration")
+            ),
             "time outside certified [s]",
             "runs leaving certified [%]",
             "runs starting inside [%]",
@@ -276,7 +279,7 @@ def closing_note(rr: RobustnessResult) -> str:
         if med["type2"] is None:
             continue
         vals = ", ".join(f"{c} {med[c]:.4g}" for c in others if med[c] is not None)
-        parts.append(f"{_LABELS[m]}: type2 {med['type2']:.4g} vs {vals}")
+        parts.append(f"{metric_name(m)}: type2 {med['type2']:.4g} vs {vals}")
     everyone = all(
         all(comp[m].get("target_beats", {}).get(c) for c in others)
         for m in ("ise", "effort", "tv_v", "tv_omega")
@@ -287,16 +290,16 @@ def closing_note(rr: RobustnessResult) -> str:
         if everyone
         else "Type-2 does not beat every other controller on this family"
     )
-    wins = ", ".join(_LABELS[m] for m in v["beats_all_on"]) or "none of the metrics"
+    wins = ", ".join(metric_name(m) for m in v["beats_all_on"]) or "none of the metrics"
     losses = "; ".join(
-        f"{_LABELS[m]} (behind {', '.join(cs)})" for m, cs in v["does_not_beat"].items() if cs
+        f"{metric_name(m)} (behind {', '.join(cs)})" for m, cs in v["does_not_beat"].items() if cs
     )
     paired = []
     for m in ("ise", "effort", "tv_v", "tv_omega", "peak_wheel_acceleration"):
         rates = comp[m].get("paired_win_rate", {})
         txt = ", ".join(f"{100 * r:.0f} % vs {c}" for c, r in rates.items() if r is not None)
         if txt:
-            paired.append(f"{_LABELS[m]} {txt}")
+            paired.append(f"{metric_name(m)} {txt}")
     return (
         f"{head}: lower median than all of them on {wins}"
         + (f"; not on {losses}" if losses else "")
