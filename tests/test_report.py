@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import ast
 import base64
+import html
 import json
 import os
+import re
 import select
 import shutil
 import subprocess
@@ -27,6 +29,7 @@ import fuzzypdc
 from fuzzypdc.cli import main
 from fuzzypdc.errors import InvalidInputError
 from fuzzypdc.report.schema import load_schema, validate_results
+from fuzzypdc.report.sections.checks import poles_title
 
 #: A study small enough to run in seconds; every table that costs time is cut down.
 SMALL_CONFIG = """\
@@ -49,8 +52,28 @@ animation = false
 
 #: Seconds allowed for chromium to start, load the page and answer.
 BROWSER_TIMEOUT = 60.0
-#: Browser window of the screenshot [px].
-WINDOW = (1280, 2000)
+#: A study on a path and from a start the paper never had: the report must say so.
+CUSTOM_CONFIG = """\
+[path]
+control_points = [[0.0, 0.0], [0.5, 0.4], [1.0, 0.4], [1.5, 0.0]]
+
+[simulation]
+dt = 0.002
+e0 = [0.05, -0.02]
+e0_theta_deg = 3.0
+
+[controllers]
+names = ["classical", "type1"]
+
+[comparison]
+scenarios = []
+
+[report]
+animation = false
+"""
+
+#: Browser window of the screenshot [px]: the report's tables must fit a 1400 px page.
+WINDOW = (1400, 2000)
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -70,6 +93,15 @@ def report(tmp_path_factory, small_config) -> Path:
     out = tmp_path_factory.mktemp("study") / "report"
     assert _run("--config", small_config, "--out", out, "--quiet") == 0
     return out
+
+
+@pytest.fixture(scope="module")
+def custom_report(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("custom")
+    config = root / "custom.toml"
+    config.write_text(CUSTOM_CONFIG, encoding="utf-8")
+    assert _run("--config", config, "--out", root / "report", "--quiet") == 0
+    return root / "report"
 
 
 # ------------------------------------------------------------------------- results.json
@@ -135,6 +167,98 @@ def test_verdicts_of_results_json_are_the_report_s(report):
     assert f'<p class="verdict">{claim["text"]}</p>' in page
     assert claim["text"].startswith("Not enough controllers")  # only the classical one ran
     assert "robustness" not in results  # type2 is not configured
+
+
+# ---------------------------------------------------------- the report follows the configuration
+
+
+def _page(folder: Path) -> str:
+    return (folder / "report.html").read_text(encoding="utf-8")
+
+
+def _headings(page: str) -> list:
+    return [html.unescape(h) for h in re.findall(r"<h2>(.*?)</h2>", page)]
+
+
+def _headers(page: str) -> list:
+    return [html.unescape(h) for h in re.findall(r"<th>(.*?)</th>", page)]
+
+
+def test_a_configured_path_and_start_are_what_the_report_shows(custom_report):
+    page = _page(custom_report)
+    heads = _headings(page)
+    assert "Tracking from e0 = (0.05 m, -0.02 m, 3 deg)" in heads, heads
+    assert not any("paper's initial error" in h for h in heads), heads
+    assert "Checked against the paper" not in heads, "paper checks shown for another path"
+    assert "The paper's claim on this configuration" in heads, heads
+    assert "are not compared here" in html.unescape(page)
+    assert "The paper's Bezier paths (a)-(d)" not in html.unescape(page)
+    assert "The configured path, a Bezier curve of degree 3" in page
+    # only type-1 ran: its pole figure says so, and does not overwrite the type-1 section's
+    names = {p.name for p in custom_report.iterdir()}
+    assert {"poles_type1.png", "poles_checks_type1.png"} <= names
+    assert "poles_type1_type2.png" not in names
+    assert "of the type-1 tracking design." in page and "type-2 design (on" not in page
+    results = json.loads((custom_report / "results.json").read_text(encoding="utf-8"))
+    validate_results(results)
+
+
+def test_the_paper_s_path_and_start_keep_the_paper_s_checks(report):
+    page = html.unescape(_page(report))
+    heads = _headings(page)
+    assert "Tracking from the paper's initial error" in heads, heads
+    assert "Checked against the paper" in heads, heads
+    assert "this run studies path (a)" in page
+    assert "Reference extremes: the paper's sampled values" in page
+
+
+def test_pole_figure_titles_name_the_designs_that_ran():
+    assert poles_title(["type1"]) == "location of the closed-loop poles, type-1"
+    assert poles_title(["type2"]) == "location of the closed-loop poles, type-2"
+    assert poles_title(["type1", "type2"]).endswith("type-1 and type-2")
+
+
+def test_study_context_tells_the_paper_s_configuration_from_others():
+    from fuzzypdc.report.sections.context import study_context
+    from fuzzypdc.study.config import DEFAULT_CONFIG, merge_config
+    from fuzzypdc.study.setup import study_setup
+
+    def ctx(override):
+        config = merge_config(DEFAULT_CONFIG, override, source="test")
+        return study_context(config, study_setup(config))
+
+    paper = ctx({})
+    assert paper.paper_numbers_apply and paper.paper_start and paper.paper_label == "a"
+    assert paper.start_name == "the paper's initial error"
+    assert not ctx({"path": {"label": "b"}}).paper_numbers_apply
+    assert not ctx({"time_law": {"duration": 2.0}}).paper_numbers_apply
+    mine = ctx({"path": {"control_points": [[0, 0], [1, 1]]}, "simulation": {"e0": [0.1, 0]}})
+    assert not mine.paper_numbers_apply and not mine.paper_start and mine.degree == 1
+    assert mine.start_name == "e0 = (0.1 m, 0 m, -6 deg)"
+    assert mine.path_name == "the configured path (Bezier curve of degree 1)"
+
+
+def test_metric_headers_carry_units_and_no_snake_case(report, custom_report):
+    for folder in (report, custom_report):
+        headers = _headers(_page(folder))
+        snake = [h for h in headers if re.fullmatch(r"[a-z0-9]+(_[a-z0-9]+)+", h)]
+        assert not snake, f"snake_case headers in {folder.name}: {snake}"
+        assert "ISE [m^2 s]" in headers and "effort [m^2/s]" in headers, headers
+    metrics = (custom_report / "metrics.csv").read_text(encoding="utf-8").splitlines()[0]
+    columns = metrics.split(",")
+    assert columns[0] == "controller"
+    assert all(re.search(r"\[[^\]]+\]$", c) for c in columns[1:]), columns
+
+
+def test_every_reported_metric_has_a_label_with_a_unit():
+    from fuzzypdc.report.plots.labels import METRIC_LABELS, metric_label
+    from fuzzypdc.study.compare import RANKED_METRICS, TABLE_METRICS
+    from fuzzypdc.study.robustness import STUDY_METRICS
+
+    for key in (*TABLE_METRICS, *RANKED_METRICS, *STUDY_METRICS):
+        assert key in METRIC_LABELS, f"{key} has no label"
+        assert metric_label(key).endswith("]"), metric_label(key)
+    assert metric_label("ise") == "ISE [m^2 s]"
 
 
 # ------------------------------------------------------------------------- layering
@@ -396,6 +520,40 @@ _IMAGES_JS = """
 """
 
 
+#: Runs in the page: where every table ends, and whether it sits in a horizontally scrolling box.
+_TABLES_JS = """
+(() => {
+  const tables = Array.from(document.querySelectorAll('table')).map(t => {
+    let el = t.parentElement, scroller = null;
+    while (el && el !== document.body) {
+      const ox = getComputedStyle(el).overflowX;
+      if (ox === 'auto' || ox === 'scroll') { scroller = el; break; }
+      el = el.parentElement;
+    }
+    return {caption: (t.caption ? t.caption.textContent : '').slice(0, 80),
+            right: t.getBoundingClientRect().right, scrollWidth: t.scrollWidth,
+            scrollerRight: scroller ? scroller.getBoundingClientRect().right : null};
+  });
+  return {viewport: document.documentElement.clientWidth,
+          pageWidth: document.documentElement.scrollWidth, tables};
+})()
+"""
+
+
+def _layout_problems(layout: dict) -> list[str]:
+    """Tables wider than the window outside a scrolling box, and a page wider than the window."""
+    vw = layout["viewport"]
+    out = []
+    if layout["pageWidth"] > vw:
+        out.append(f"the page is {layout['pageWidth']} px wide in a {vw} px window")
+    for tb in layout["tables"]:
+        fits = tb["right"] <= vw + 0.5
+        scrolls = tb["scrollerRight"] is not None and tb["scrollerRight"] <= vw + 0.5
+        if not (fits or scrolls):
+            out.append(f"table {tb['caption']!r} ends at {tb['right']:.0f} px (window {vw} px)")
+    return out
+
+
 def _page_problems(events: list[dict]) -> list[str]:
     out = []
     for ev in events:
@@ -434,7 +592,11 @@ def inspect_page(html_file: Path, profile: Path) -> dict:
             params = {"expression": expression, "awaitPromise": True, "returnByValue": True}
             return browser.send("Runtime.evaluate", params, session=session)["result"]["value"]
 
-        page = {"images": evaluate(_IMAGES_JS), "title": evaluate("document.title")}
+        page = {
+            "images": evaluate(_IMAGES_JS),
+            "title": evaluate("document.title"),
+            "layout": evaluate(_TABLES_JS),
+        }
         page["png"] = base64.b64decode(
             browser.send(
                 "Page.captureScreenshot",
@@ -450,18 +612,25 @@ def inspect_page(html_file: Path, profile: Path) -> dict:
         browser.close()
 
 
-def test_report_opens_in_chromium(report, tmp_path):
-    page = inspect_page(report / "report.html", tmp_path / "profile")
+def _check_page(page: dict) -> None:
     assert page["title"], "report.html has no <title>"
     images = page["images"]
     assert images, "report.html shows no figures"
     broken = [im for im in images if not (im["complete"] and im["width"] > 0)]
     assert not broken, f"{len(broken)} of {len(images)} images did not load: {broken}"
     assert not page["problems"], "the page logged errors:\n" + "\n".join(page["problems"])
-    png = tmp_path / "report.png"
-    png.write_bytes(page["png"])
-    data = png.read_bytes()
-    assert data.startswith(PNG_MAGIC) and len(data) > 10_000, "the screenshot is not a PNG"
+    assert page["layout"]["tables"], "report.html shows no tables"
+    problems = _layout_problems(page["layout"])
+    assert not problems, f"at {WINDOW[0]} px: " + "; ".join(problems)
+    assert page["png"].startswith(PNG_MAGIC) and len(page["png"]) > 10_000, "not a PNG"
+
+
+def test_report_opens_in_chromium(report, tmp_path):
+    _check_page(inspect_page(report / "report.html", tmp_path / "profile"))
+
+
+def test_report_of_a_configured_path_opens_and_fits_in_chromium(custom_report, tmp_path):
+    _check_page(inspect_page(custom_report / "report.html", tmp_path / "profile"))
 
 
 def test_browser_check_sees_broken_images_and_errors(tmp_path):
@@ -477,3 +646,43 @@ def test_browser_check_sees_broken_images_and_errors(tmp_path):
     assert [im["width"] for im in page["images"]] == [0]
     assert any("boom" in p for p in page["problems"]), page["problems"]
     assert page["png"].startswith(PNG_MAGIC)
+
+
+def test_browser_check_sees_a_table_wider_than_the_page(tmp_path):
+    """The harness: a 3000 px table overflows unless it sits in a scrolling box."""
+    cells = "".join(f"<td>{'x' * 40}</td>" for _ in range(12))
+    wide = f"<table style='width:3000px'><caption>wide</caption><tr>{cells}</tr></table>"
+    page_file = tmp_path / "wide.html"
+    page_file.write_text(f"<!doctype html><title>w</title><body>{wide}</body>", encoding="utf-8")
+    problems = _layout_problems(inspect_page(page_file, tmp_path / "p1")["layout"])
+    assert any("'wide'" in p for p in problems) and any("page is" in p for p in problems)
+    page_file.write_text(
+        f"<!doctype html><title>w</title><body><div style='overflow-x:auto'>{wide}</div></body>",
+        encoding="utf-8",
+    )
+    assert _layout_problems(inspect_page(page_file, tmp_path / "p2")["layout"]) == []
+
+
+def test_a_missing_browser_is_installed_or_skipped_with_the_reason(monkeypatch):
+    """No browser on PATH: not root -> skipped (failed under CI); root -> apt-get is tried."""
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.delenv("FUZZYPDC_REQUIRE_BROWSER", raising=False)
+    monkeypatch.setattr(os, "geteuid", lambda: 1000)
+    with pytest.raises(pytest.skip.Exception, match="apt-get install chromium"):
+        _chromium()
+    monkeypatch.setenv("CI", "1")
+    with pytest.raises(pytest.fail.Exception, match="not root with apt-get"):
+        _chromium()
+    monkeypatch.delenv("CI")
+    tried = []
+    monkeypatch.setattr(os, "geteuid", lambda: 0)
+    monkeypatch.setattr(
+        shutil, "which", lambda name: "/usr/bin/apt-get" if name == "apt-get" else None
+    )
+    monkeypatch.setattr(
+        sys.modules[__name__], "_install_chromium", lambda: tried.append(1) or "E: no net"
+    )
+    with pytest.raises(pytest.skip.Exception, match="E: no net"):
+        _chromium()
+    assert tried == [1]
