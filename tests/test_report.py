@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ast
 import base64
+import fcntl
 import html
 import json
 import os
@@ -181,7 +182,8 @@ def _headings(page: str) -> list:
 
 
 def _headers(page: str) -> list:
-    return [html.unescape(h) for h in re.findall(r"<th>(.*?)</th>", page)]
+    cells = re.findall(r"<th>(.*?)</th>", page)
+    return [html.unescape(re.sub(r"<[^>]+>", "", h)) for h in cells]
 
 
 def test_a_configured_path_and_start_are_what_the_report_shows(custom_report):
@@ -244,6 +246,7 @@ def test_metric_headers_carry_units_and_no_snake_case(report, custom_report):
         snake = [h for h in headers if re.fullmatch(r"[a-z0-9]+(_[a-z0-9]+)+", h)]
         assert not snake, f"snake_case headers in {folder.name}: {snake}"
         assert "ISE [m^2 s]" in headers and "effort [m^2/s]" in headers, headers
+        assert '<th>ISE <span class="u">[m^2 s]</span></th>' in _page(folder)  # unit kept whole
     metrics = (custom_report / "metrics.csv").read_text(encoding="utf-8").splitlines()[0]
     columns = metrics.split(",")
     assert columns[0] == "controller"
@@ -409,12 +412,21 @@ def _chromium() -> str:
     pytest.skip(why)
 
 
+def _above_10(fd: int) -> int:
+    """``fd`` moved to a descriptor >= 10 (close-on-exec, like the one it replaces)."""
+    high = fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, 10)
+    os.close(fd)
+    return high
+
+
 class DevTools:
     """A minimal Chrome DevTools Protocol client over ``--remote-debugging-pipe``."""
 
     def __init__(self, binary: str, user_data_dir: Path):
-        to_child_r, self._to_child = os.pipe()
-        self._from_child, from_child_w = os.pipe()
+        # every pipe end above fd 10: the child's dup2 onto 3 and 4 must not hit one of them
+        # (with few files open, as under ``pytest -s``, os.pipe() returns 3 and 4 themselves)
+        to_child_r, self._to_child = map(_above_10, os.pipe())
+        self._from_child, from_child_w = map(_above_10, os.pipe())
 
         def wire_fds():  # runs in the child: it reads commands on fd 3, writes answers on fd 4
             os.dup2(to_child_r, 3)

@@ -11,6 +11,7 @@ import base64
 import csv
 import html
 import io
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -68,9 +69,13 @@ th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}
 caption{caption-side:top;text-align:left;font-weight:600;padding:.3em 0}
 figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:.9em;color:#555}
-.verdict{background:#fff8e1;border-left:4px solid #f0b400;padding:.5em .8em}
+.u{white-space:nowrap}.verdict{background:#fff8e1;border-left:4px solid #f0b400;padding:.5em .8em}
 nav ul{columns:2}code{background:#f5f5f5;padding:0 .2em}
 """
+
+
+#: A unit in brackets at the end of a header, e.g. ``[m^2 s]``.
+_UNIT = re.compile(r"\[[^\[\]]*\]$")
 
 
 def _cell(value) -> str:
@@ -85,8 +90,13 @@ def _cell(value) -> str:
     return html.escape(str(value))
 
 
+def _header_html(text) -> str:
+    """A header cell's text, its ``[unit]`` kept on one line when the header wraps."""
+    return _UNIT.sub(r'<span class="u">\g<0></span>', html.escape(str(text)))
+
+
 def _table_html(table: Table) -> str:
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in table.header)
+    head = "".join(f"<th>{_header_html(h)}</th>" for h in table.header)
     body = "".join(
         "<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in row) + "</tr>" for row in table.rows
     )
@@ -165,6 +175,4 @@ def write_csv(table: Table, path) -> Path:
 
 
 def _strip_tags(text: str) -> str:
-    import re
-
     return html.unescape(re.sub(r"<[^>]+>", "", str(text)))
