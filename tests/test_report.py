@@ -281,6 +281,26 @@ def _imported_modules(path: Path) -> set:
     return names
 
 
+def test_figures_leave_the_user_s_matplotlib_backend_alone(tmp_path):
+    code = (
+        "import sys, matplotlib; matplotlib.use('pdf'); import fuzzypdc.report.plots as plots; "
+        "from fuzzypdc.robot.paths import paper_path; "
+        "plots.save_figure(plots.plot_paths({'a': paper_path('a')}), sys.argv[1], "
+        "formats=('png',)); print(matplotlib.get_backend())"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path / "paths")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "pdf", "drawing a figure switched the user's backend"
+    assert (tmp_path / "paths.png").read_bytes().startswith(PNG_MAGIC)
+
+
 def test_study_modules_import_neither_report_nor_matplotlib():
     study = Path(fuzzypdc.__file__).parent / "study"
     files = sorted(study.glob("*.py"))
