@@ -70,10 +70,12 @@ def comparison_report(result: SuiteResult, folder: ReportFolder) -> Section:
             )
             + "All run on the same scenarios, initial errors, "
             "wheel limits and integrator. The type-1 PDC designs its own gains for each "
-            "scenario's reference. Scenarios: the paper's paths (a)-(d) with the paper's "
-            "robot (wheel limit 80 rad/s), and a small robot (wheel radius 0.033 m, half track "
-            "0.08 m, 10 rad/s) on a circle, a figure-eight and a sharp S-curve under the "
-            "speed-limited time law, with pose noise and with 5 % wheel-radius mismatch. "
+            f"scenario's reference. Scenarios run ([comparison] scenarios): "
+            f"{', '.join(result.scenarios)}. The suite: the paper's paths (a)-(d) with the "
+            "paper's robot (wheel limit 80 rad/s), and a small robot (wheel radius 0.033 m, half "
+            "track 0.08 m, 10 rad/s) on a circle, a figure-eight and a sharp S-curve under the "
+            "speed-limited time law, with pose noise and with 5 % wheel-radius mismatch; these "
+            "scenarios do not depend on [path] or [simulation]. "
             "Smoothness is the total variation of v plus that of omega."
         ],
         tables=tables,
