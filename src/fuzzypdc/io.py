@@ -1,14 +1,24 @@
 """Files written safely (atomic replacement, report folders that never clobber a user's work)
-and the one converter of numpy data to JSON (`to_jsonable`)."""
+and the one converter of numpy data to JSON (`to_jsonable`).
+
+Everything written here gets the mode `open` and `os.mkdir` would give it: ``0o666`` (files) or
+``0o777`` (folders) less the user's umask, and a replaced file keeps its mode.  Temporaries carry
+their writer's pid in their name (``.NAME.tmp-PID-TOKEN``), so that one left behind by a writer
+that was killed is removed by the next write to the same path.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import errno
+import fcntl
 import json
 import math
 import os
+import re
+import secrets
 import shutil
-import tempfile
+import time
 from collections.abc import Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -19,20 +29,37 @@ from fuzzypdc.errors import InvalidInputError
 
 __all__ = ["atomic_write_text", "atomic_write_bytes", "write_json", "to_jsonable", "report_dir"]
 
+#: Longest wait for the lock of a report folder's swap [s]; it is held for a few renames only.
+LOCK_TIMEOUT = 120.0
+
 
 def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file and `os.replace` (all or nothing)."""
+    """Write ``data`` to ``path`` through a temporary file and `os.replace` (all or nothing).
+
+    A new file gets ``0o666`` less the umask and a replaced file keeps its mode, as with `open`.
+    The temporary ``.NAME.tmp-PID-TOKEN`` is removed on any exception (KeyboardInterrupt and
+    SystemExit included); one left by a killed writer is removed by the next write to ``path``.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    _remove_stale_temp_files(path)
     try:
+        mode = os.stat(path).st_mode & 0o7777
+    except FileNotFoundError:
+        mode = None
+    tmp = None
+    try:
+        fd, tmp = _create_temp_file(path)
         with os.fdopen(fd, "wb") as fh:
+            if mode is not None:
+                os.fchmod(fh.fileno(), mode)
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
         raise
     return path
 
@@ -110,37 +137,330 @@ def write_json(path, obj) -> Path:
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
 
 
+# ---------------------------------------------------------------- temporaries and their owners
+# Kept above `report_dir` so that functions added at the end of the module do not collide.
+
+#: ``.NAME.tmp-PID-TOKEN`` (a temporary being written) or ``.NAME.old-PID-TOKEN`` (the folder
+#: being replaced, for the instant of the swap); the rest of the name after ``.NAME.``.
+_TEMP_NAME = re.compile(r"(tmp|old)-(\d+)-([0-9a-f]+)")
+
+
+def _temp_name(path: Path, kind: str, token: str) -> Path:
+    return path.with_name(f".{path.name}.{kind}-{os.getpid()}-{token}")
+
+
+def _siblings(path: Path):
+    """``(kind, pid, token, entry)`` of each temporary of ``path`` in its folder."""
+    prefix = f".{path.name}."
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return []
+    out = []
+    for entry in entries:
+        if entry.name.startswith(prefix):
+            m = _TEMP_NAME.fullmatch(entry.name[len(prefix) :])
+            if m:
+                out.append((m[1], int(m[2]), m[3], Path(entry.path)))
+    return out
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # EPERM: a live process of another user
+        return True
+    return True
+
+
+def _create_temp_file(path: Path):
+    """A new, empty ``.NAME.tmp-PID-TOKEN`` beside ``path``; return ``(fd, name)``."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC
+    while True:
+        tmp = _temp_name(path, "tmp", secrets.token_hex(4))
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+
+
+def _remove_stale_temp_files(path: Path) -> None:
+    for kind, pid, _token, tmp in _siblings(path):
+        if kind == "tmp" and not _pid_alive(pid) and not tmp.is_dir():
+            tmp.unlink(missing_ok=True)
+
+
+def _remove_tree(path: Path) -> None:
+    """Remove a folder (or a file or a link standing in its place); never raise."""
+    try:
+        if path.is_symlink() or not path.is_dir():
+            path.unlink(missing_ok=True)
+        else:
+            shutil.rmtree(path, ignore_errors=True)
+    except OSError:
+        pass
+
+
+def _lock_owner(folder: Path):
+    """Hold an exclusive `fcntl.flock` on ``folder`` for as long as the returned fd is open.
+
+    The kernel drops the lock when its process dies, however it dies, so a temporary whose lock
+    can be taken has no owner left.  None where the file system cannot lock a folder.
+    """
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def _owner_gone(folder: Path, pid: int) -> bool:
+    """Whether the writer of the temporary ``folder`` is gone (its lock is free)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    except FileNotFoundError:
+        return False
+    except OSError:
+        return not _pid_alive(pid)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    except OSError:  # no folder locks on this file system: fall back to the pid
+        return not _pid_alive(pid)
+    finally:
+        os.close(fd)
+    return True
+
+
 @contextmanager
-def report_dir(path, *, force: bool = False):
+def _swap_lock(final: Path, name: str):
+    """Hold the lock file ``.NAME.lock`` beside ``final``; the file is gone once released.
+
+    The holder unlinks the file before it lets go; a waiter that then gets the lock of the
+    unlinked file sees that the path no longer names its file and starts again.
+    """
+    lock = final.with_name(f".{final.name}.lock")
+    deadline = time.monotonic() + LOCK_TIMEOUT
+    pause = 0.001
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+        except OSError as exc:
+            raise _unwritable(name, final.parent, exc) from exc
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            if time.monotonic() > deadline:
+                raise InvalidInputError(
+                    f"{name}: another run has held {lock} for over {LOCK_TIMEOUT:.0f} s; if no "
+                    f"fuzzypdc run writes {final}, delete {lock} and run again"
+                ) from None
+            time.sleep(pause)
+            pause = min(2 * pause, 0.05)
+            continue
+        except BaseException:
+            os.close(fd)
+            raise
+        try:
+            held = os.fstat(fd)
+            now = os.stat(lock)
+            same = (held.st_dev, held.st_ino) == (now.st_dev, now.st_ino)
+        except FileNotFoundError:
+            same = False
+        except BaseException:
+            os.close(fd)
+            raise
+        if same:
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        try:
+            os.unlink(lock)
+        except OSError:
+            pass
+        os.close(fd)
+
+
+def _clean_stale_report_temps(final: Path) -> None:
+    """Remove the temporaries of ``final`` whose writer is gone (call with the swap lock held).
+
+    A writer killed between the two renames of a forced swap leaves ``final`` missing, the old
+    report as ``.NAME.old-PID-TOKEN`` and the new one as ``.NAME.tmp-PID-TOKEN``: the old report
+    is put back, so nothing the user had is lost.
+    """
+    temps = _siblings(final)
+    tmp_of = {(pid, token): path for kind, pid, token, path in temps if kind == "tmp"}
+    gone = {}
+    for kind, pid, token, path in temps:
+        sibling = tmp_of.get((pid, token))
+        if kind == "tmp" or sibling is not None:
+            gone[path] = _owner_gone(sibling or path, pid)
+        else:
+            gone[path] = not _pid_alive(pid)
+    if not os.path.lexists(final):
+        for kind, pid, token, path in temps:
+            if kind == "old" and gone[path] and (pid, token) in tmp_of:
+                os.rename(path, final)
+                break
+    for _kind, _pid, _token, path in temps:
+        if gone[path] and os.path.lexists(path):
+            _remove_tree(path)
+
+
+def _unwritable(name: str, folder: Path, exc: OSError) -> InvalidInputError:
+    blocking = [p for p in (folder, *folder.parents) if p.exists() and not p.is_dir()]
+    if blocking:
+        return InvalidInputError(
+            f"{name}: cannot create the report folder under {blocking[-1]}, which is a file, not "
+            f"a folder; choose another {name}"
+        )
+    return InvalidInputError(
+        f"{name}: cannot write the report folder in {folder} ({exc.strerror or exc}); choose a "
+        f"folder you can write to"
+    )
+
+
+def _check_target(final: Path, shown, *, force: bool, name: str) -> None:
+    """Refuse a target that is not a folder, or a non-empty folder without ``force``."""
+    if os.path.lexists(final) and not final.is_dir():
+        raise InvalidInputError(
+            f"{name}: {shown} exists and is not a folder; choose another {name}"
+        )
+    if final.is_dir() and not force:
+        try:
+            empty = not any(final.iterdir())
+        except OSError as exc:
+            raise InvalidInputError(
+                f"{name}: cannot read the folder {shown} ({exc.strerror or exc}); choose "
+                f"another {name}"
+            ) from exc
+        if not empty:
+            raise InvalidInputError(
+                f"{name}: the folder {shown} exists and is not empty; pass --force to replace "
+                f"it or choose another {name}"
+            )
+
+
+def _report_target(path, name: str) -> Path:
+    """The absolute, resolved report folder; refuse the root and the working folder."""
+    final = Path(os.path.realpath(path))
+    cwd = Path(os.path.realpath(os.getcwd()))
+    if final.parent == final or final == cwd or final in cwd.parents:
+        where = "the current folder" if final == cwd else "the current folder or above it"
+        raise InvalidInputError(
+            f"{name}: {path} is {where}; the report folder replaces its target as a whole, so "
+            f"give a new folder such as {name} {Path(path) / 'fuzzypdc-report'}"
+        )
+    return final
+
+
+@contextmanager
+def report_dir(path, *, force: bool = False, name: str = "--out"):
     """Build a report folder in a temporary sibling and move it into place only when complete.
 
-    An existing non-empty folder is refused unless ``force``; with ``force`` the old folder is
-    replaced only after the new one is complete, so a failed run leaves the old report intact.
+    An existing non-empty folder is refused (and never touched) unless ``force``; with ``force``
+    the old folder is replaced only after the new one is complete, so a failed run leaves the old
+    report intact.  Every check runs, and the temporary is created, before the caller's work.
+
+    Safe under concurrency and faults:
+
+    1. The swap runs under an exclusive lock on ``.NAME.lock`` beside the folder (gone once
+       released), so N concurrent writers leave exactly one complete folder; without ``force``, a
+       writer whose folder was created meanwhile fails with `InvalidInputError`.
+    2. The temporary ``.NAME.tmp-PID-TOKEN`` is removed on any exception, KeyboardInterrupt and
+       SystemExit included.  Its writer holds a `fcntl.flock` on it, so one left by a killed
+       writer (SIGKILL) is recognised and removed on the next run into the same folder.
+    3. The folder is created ``0o777`` less the umask, as `os.mkdir` would.
+
+    Parameters
+    ----------
+    path : path-like
+        The report folder; symbolic links are followed (the folder they name is replaced).
+    force : bool, keyword-only
+        Replace an existing non-empty folder.
+    name : str, keyword-only
+        Name of ``path`` in the messages (the CLI option).
 
     Yields
     ------
     pathlib.Path
         The temporary folder to write into.
+
+    Raises
+    ------
+    InvalidInputError
+        ``path`` is not a folder, is non-empty without ``force``, contains the working folder, or
+        cannot be written.
     """
-    final = Path(path)
-    if final.exists() and not final.is_dir():
-        raise InvalidInputError(f"--out: {final} exists and is not a folder; choose another path")
-    if final.is_dir() and any(final.iterdir()) and not force:
-        raise InvalidInputError(
-            f"--out: the folder {final} exists and is not empty; pass --force to replace it "
-            f"or choose another --out"
-        )
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=final.parent))
+    final = _report_target(path, name)
+    _check_target(final, path, force=force, name=name)
     try:
+        final.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _unwritable(name, final.parent, exc) from exc
+    token = secrets.token_hex(4)
+    tmp = _temp_name(final, "tmp", token)
+    owner = None
+    try:
+        with _swap_lock(final, name):
+            _clean_stale_report_temps(final)
+            _check_target(final, path, force=force, name=name)
+            try:
+                os.mkdir(tmp, 0o777)
+            except OSError as exc:
+                raise _unwritable(name, final.parent, exc) from exc
+            owner = _lock_owner(tmp)
         yield tmp
+        with _swap_lock(final, name):
+            old = _swap(tmp, final, _temp_name(final, "old", token), path, force=force, name=name)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        _remove_tree(tmp)
         raise
-    old = None
-    if final.exists():
-        old = final.with_name(f".{final.name}.old-{os.getpid()}")
-        os.replace(final, old)
-    os.replace(tmp, final)
+    finally:
+        if owner is not None:
+            os.close(owner)
     if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        _remove_tree(old)
+
+
+def _swap(tmp: Path, final: Path, old: Path, shown, *, force: bool, name: str):
+    """Rename ``tmp`` to ``final`` (the old folder to ``old`` first with ``force``).
+
+    Without ``force`` the rename itself refuses a non-empty ``final``, so a folder created
+    meanwhile is never touched.  Whatever interrupts the two renames, ``final`` is left holding
+    the old or the new report.  Returns ``old`` if the old folder must still be removed.
+    """
+    moved = False
+    try:
+        if force and os.path.lexists(final):
+            os.rename(final, old)
+            moved = True
+        os.rename(tmp, final)
+    except BaseException as exc:
+        if os.path.lexists(old):
+            if not os.path.lexists(final):
+                os.rename(old, final)
+            elif not os.path.lexists(tmp):
+                _remove_tree(old)  # interrupted after the swap: the new report is in place
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOTEMPTY, errno.EEXIST):
+            raise InvalidInputError(
+                f"{name}: the folder {shown} was created by another run while this one worked; "
+                f"this report was not kept; pass --force to replace it or choose another {name}"
+            ) from exc
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOTDIR, errno.EISDIR):
+            raise InvalidInputError(
+                f"{name}: {shown} was replaced by something that is not a folder while this run "
+                f"worked; this report was not kept; choose another {name}"
+            ) from exc
+        raise
+    return old if moved else None
