@@ -12,6 +12,9 @@ __all__ = ["ReportFolder"]
 class ReportFolder:
     """Save figures and tables of the report into ``path`` and return what the page links.
 
+    Every file is new in the temporary folder of `fuzzypdc.io.report_dir`, so it is written in
+    place (the folder as a whole is what replaces the report) and gets ``0o666`` less the umask.
+
     Parameters
     ----------
     path : path-like

@@ -3,7 +3,10 @@
 `run_study` refuses an existing report folder unless forced, computes every section
 (`fuzzypdc.study.runner.compute_study`), then writes ``results.json``, the figures and CSV tables
 of each section, ``report.html`` and ``summary.md`` into a temporary folder that replaces
-``out_dir`` only once complete (`fuzzypdc.io.report_dir`).
+``out_dir`` only once complete (`fuzzypdc.io.report_dir`).  ``out_dir`` is checked, and the
+temporary created, before anything is computed; concurrent runs into one folder leave one complete
+report; the temporary is removed on any exception (Ctrl-C and the CLI's SIGTERM included), and one
+left by a killed run is removed by the next run into the folder; files follow the umask.
 """
 
 from __future__ import annotations
@@ -32,15 +35,22 @@ def run_study(config: dict, out_dir, *, force: bool = False, quiet: bool = False
         From `fuzzypdc.study.config.load_config`.
     out_dir : path
         Report folder; an existing non-empty one is kept unless ``force``.
-    force : bool
+    force : bool, keyword-only
         Replace an existing report folder (only once the new one is complete).
-    quiet : bool
+    quiet : bool, keyword-only
         No progress bar.
 
     Returns
     -------
     dict
         The content of ``results.json``.
+
+    Raises
+    ------
+    fuzzypdc.errors.InvalidInputError
+        ``out_dir`` is a file, is under a file, is (or contains) the working folder, cannot be
+        written, or is a non-empty folder without ``force`` -- all before the study is computed;
+        or, without ``force``, another run created it meanwhile (this report is then not kept).
     """
     started = time.perf_counter()
     progress = _Progress(len(SECTIONS) + 1, quiet)
