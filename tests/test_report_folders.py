@@ -564,3 +564,20 @@ def test_the_option_name_in_messages_can_be_chosen(tmp_path):
     with pytest.raises(InvalidInputError, match=r"^--report-dir: "):
         with report_dir(tmp_path / "f", name="--report-dir"):
             pass
+
+
+@pytest.mark.parametrize("kind", ["a file", "under a file", "the current folder"])
+def test_the_cli_refuses_a_bad_out_before_the_study_with_a_message(
+    tmp_path, monkeypatch, capsys, kind
+):
+    from fuzzypdc.cli import main
+
+    def no_study(*args, **kwargs):
+        pytest.fail("the study must not run for a bad --out")
+
+    monkeypatch.setattr(report_study, "compute_study", no_study)
+    monkeypatch.chdir(tmp_path)
+    target, expected = _bad_target(tmp_path, kind)
+    assert main(["run", "--out", str(target), "--force", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "--out" in err and expected in err

@@ -44,7 +44,7 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     _remove_stale_temp_files(path)
     try:
-        mode = os.stat(path).st_mode & 0o7777
+        mode = os.stat(path).st_mode & 0o777
     except FileNotFoundError:
         mode = None
     tmp = None
@@ -150,7 +150,7 @@ def _temp_name(path: Path, kind: str, token: str) -> Path:
 
 
 def _siblings(path: Path):
-    """``(kind, pid, token, entry)`` of each temporary of ``path`` in its folder."""
+    """``(kind, pid, token, path)`` of each temporary of ``path`` in its folder."""
     prefix = f".{path.name}."
     try:
         entries = list(os.scandir(path.parent))
