@@ -202,9 +202,28 @@ def test_existing_output_is_not_overwritten_without_resume_or_force(tmp_path):
     with pytest.raises(InvalidInputError, match="exists.*resume.*force"):
         run_sweep(spec, out, progress=False)
     assert out.read_text() == "precious\n"
+    # --force replaces a sweep's records only, never a file that is not a sweep record file.
+    with pytest.raises(InvalidInputError, match="not a sweep record file"):
+        run_sweep(spec, out, force=True, n_workers=1, progress=False)
+    assert out.read_text() == "precious\n"
+    out.write_text(
+        json.dumps(
+            {
+                "id": "p00000-0",
+                "index": 0,
+                "params": {"x": 9.0},
+                "status": "ok",
+                "result": {},
+                "error": None,
+                "duration": 0.0,
+                "worker": None,
+            }
+        )
+        + "\n"
+    )
     result = run_sweep(spec, out, force=True, n_workers=1, progress=False)
     assert result.n_ok == 2
-    assert "precious" not in out.read_text()
+    assert sorted(_file_ids(out)) == sorted(p.id for p in spec.points())
 
 
 def test_resume_refuses_records_of_another_sweep(tmp_path):

@@ -54,6 +54,7 @@ import os
 import pickle
 import signal
 import socket
+import sys
 import threading
 import time
 import tomllib
@@ -460,6 +461,7 @@ def run_sweep(
     retries: int = 2,
     max_points: int | None = None,
     progress: bool = True,
+    wait: bool = False,
 ) -> SweepResult:
     """Run a sweep, appending one JSON-lines record per finished point to ``out_path``.
 
@@ -495,6 +497,10 @@ def run_sweep(
         Run at most this many new points, then stop (the rest is left for a resume).
     progress : bool
         Show a tqdm progress bar (points done, failed, rate) on stderr.
+    wait : bool
+        When another sweep is writing ``out_path``: False refuses at once
+        (`InvalidInputError` naming the file and the process holding it), True waits until it
+        is done (saying so on stderr when ``progress``), then goes on as if started then.
 
     Returns
     -------
@@ -505,45 +511,48 @@ def run_sweep(
     ConfigError
         If the point function is unknown or does not take the swept/fixed parameters.
     InvalidInputError
-        If the output exists without ``resume`` or ``force``, holds records of another sweep, or
-        an option is bad.
+        If the output exists without ``resume`` or ``force``, is not a sweep record file, holds
+        records of another sweep, is being written by another sweep (without ``wait``), or an
+        option is bad.
+
+    Notes
+    -----
+    The output is owned while the sweep runs: an exclusive ``flock`` on the sibling file
+    ``<out_path>.lock`` is taken before any work and removed at the end, so two sweeps never
+    write one file.  A file that is not a sweep record file is never modified, whatever the
+    options: every line must be a record, the last one may be torn only if it has no newline.
+    The output is created (or, with ``force``, replaced) when the first record arrives, so a
+    sweep that stops before computing a point leaves no file behind.
     """
     start = time.perf_counter()
     out_path = Path(out_path)
-    _check_run_options(scheduler, n_workers, resume, force, retries, max_points)
-    fn = resolve_point(spec.point)
-    all_points = spec.points()
-    _check_point_signature(fn, spec, all_points[0])
-    _check_picklable(fn, spec.point)
-
-    previous = _prepare_output(out_path, spec, all_points, resume=resume, force=force)
-    finished = {pid for pid, rec in previous.items() if rec["status"] == "ok" or not retry_failed}
-    todo = [p for p in all_points if p.id not in finished]
-    n_remaining = 0
-    if max_points is not None and len(todo) > max_points:
-        n_remaining = len(todo) - max_points
-        todo = todo[:max_points]
-
-    backend_name = (
-        "pool" if scheduler is None else ("dask-local" if scheduler == "local" else scheduler)
-    )
-    new_records: dict[str, dict] = {}
-    if todo:
-        with (
-            _RecordWriter(out_path) as writer,
-            _Progress(spec.name, len(todo), enabled=progress) as bar,
-        ):
-
-            def emit(record: dict) -> None:
-                writer.write(record)
-                new_records[record["id"]] = record
-                bar.update(record["status"] == "ok")
-
-            backend = _make_backend(scheduler, n_workers, retries)
-            try:
-                _execute(backend, fn, spec.fixed, todo, emit, retries=retries)
-            finally:
-                backend.close()
+    _check_run_options(scheduler, n_workers, resume, force, retries, max_points, wait)
+    _check_out_path(out_path)
+    lock = _OutputLock(out_path, wait=wait, on_wait=_say if progress else _quiet)
+    try:
+        with lock:
+            fn = resolve_point(spec.point)
+            all_points = spec.points()
+            _check_point_signature(fn, spec, all_points[0])
+            _check_picklable(fn, spec.point)
+            previous, plan = _prepare_output(out_path, spec, all_points, resume=resume, force=force)
+            n_todo, n_remaining, new_records = _run_points(
+                spec,
+                fn,
+                all_points,
+                previous,
+                out_path,
+                plan,
+                scheduler=scheduler,
+                n_workers=n_workers,
+                retry_failed=retry_failed,
+                retries=retries,
+                max_points=max_points,
+                progress=progress,
+            )
+    finally:
+        if not out_path.exists():  # nothing written: no directory of ours left behind either
+            lock.remove_created_dirs()
 
     elapsed = time.perf_counter() - start
     merged = {**previous, **new_records}
@@ -555,13 +564,72 @@ def run_sweep(
         n_ok=n_ok,
         n_failed=len(records) - n_ok,
         n_run=len(new_records),
-        n_skipped=len(all_points) - len(todo) - n_remaining,
+        n_skipped=len(all_points) - n_todo - n_remaining,
         n_remaining=n_remaining,
         elapsed=elapsed,
         points_per_second=len(new_records) / elapsed if elapsed > 0 else 0.0,
         out_path=out_path,
-        backend=backend_name,
+        backend=_backend_name(scheduler),
     )
+
+
+def _run_points(
+    spec,
+    fn,
+    all_points,
+    previous,
+    out_path,
+    plan,
+    *,
+    scheduler,
+    n_workers,
+    retry_failed,
+    retries,
+    max_points,
+    progress,
+) -> tuple[int, int, dict[str, dict]]:
+    """Run the points not finished in ``previous``; return (to do, left over, new records)."""
+    finished = {pid for pid, rec in previous.items() if rec["status"] == "ok" or not retry_failed}
+    todo = [p for p in all_points if p.id not in finished]
+    n_todo = len(todo)
+    n_remaining = 0
+    if max_points is not None and len(todo) > max_points:
+        n_remaining = len(todo) - max_points
+        todo = todo[:max_points]
+        n_todo = len(todo)
+    new_records: dict[str, dict] = {}
+    if not todo:
+        return n_todo, n_remaining, new_records
+    with (
+        _RecordWriter(out_path, plan) as writer,
+        _Progress(spec.name, len(todo), enabled=progress) as bar,
+    ):
+
+        def emit(record: dict) -> None:
+            writer.write(record)
+            new_records[record["id"]] = record
+            bar.update(record["status"] == "ok")
+
+        backend = _make_backend(scheduler, n_workers, retries)
+        try:
+            _execute(backend, fn, spec.fixed, todo, emit, retries=retries)
+        finally:
+            backend.close()
+    return n_todo, n_remaining, new_records
+
+
+def _backend_name(scheduler: str | None) -> str:
+    if scheduler is None:
+        return "pool"
+    return "dask-local" if scheduler == "local" else scheduler
+
+
+def _say(message: str) -> None:
+    print(f"fuzzypdc sweep: {message}", file=sys.stderr, flush=True)
+
+
+def _quiet(message: str) -> None:
+    pass
 
 
 def read_records(path: str | os.PathLike) -> list[dict]:
@@ -799,7 +867,7 @@ def _check_json_value(source: str, key: str, value: Any) -> None:
         ) from exc
 
 
-def _check_run_options(scheduler, n_workers, resume, force, retries, max_points) -> None:
+def _check_run_options(scheduler, n_workers, resume, force, retries, max_points, wait) -> None:
     if scheduler is not None and (
         not isinstance(scheduler, str) or (scheduler != "local" and "://" not in scheduler)
     ):
@@ -823,6 +891,8 @@ def _check_run_options(scheduler, n_workers, resume, force, retries, max_points)
         raise InvalidInputError(f"retries: expected an integer >= 0 but found {retries!r}")
     if max_points is not None and (not _is_int(max_points) or max_points < 0):
         raise InvalidInputError(f"max_points: expected an integer >= 0 but found {max_points!r}")
+    if not isinstance(wait, bool):
+        raise InvalidInputError(f"wait: expected True or False but found {wait!r}")
 
 
 def _check_point_signature(fn: Callable, spec: SweepSpec, sample: SweepPoint) -> None:
@@ -858,10 +928,196 @@ def _check_picklable(fn: Callable, point: str) -> None:
 # Private helpers: output file
 # --------------------------------------------------------------------------------------------
 
+#: How every record line starts (`_RecordWriter` writes the keys in `RECORD_KEYS` order); a
+#: last line without its newline is a torn write only if it is a prefix of such a line.
+_RECORD_LINE_START = b'{"id": "'
+
+#: Statuses a record can have.
+_STATUSES = ("ok", "error")
+
+
+def _check_out_path(out_path: Path) -> None:
+    """Refuse an output that cannot be a sweep's JSON-lines file, before any work."""
+    if out_path.is_dir():
+        raise InvalidInputError(
+            f"{out_path}: is a directory; expected the path of the sweep's JSON-lines file, "
+            f"for example {out_path / 'sweep.jsonl'}"
+        )
+    if out_path.exists() and not out_path.is_file():
+        raise InvalidInputError(
+            f"{out_path}: is not a regular file (a device, a socket or a pipe); expected the "
+            "path of the sweep's JSON-lines file; choose another output"
+        )
+    for parent in out_path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InvalidInputError(
+                    f"{out_path}: {parent} is a file, not a directory; choose an output in a "
+                    "directory"
+                )
+            break
+    if out_path.exists() and not os.access(out_path, os.W_OK):
+        raise InvalidInputError(
+            f"{out_path}: is not writable; change its permissions or choose another output"
+        )
+
+
+class _OutputLock:
+    """Exclusive ownership of a sweep output: ``flock`` on the sibling file ``<out>.lock``.
+
+    The lock file holds the owner's ``pid``, host and start time, so a refused sweep can say
+    who holds the output.  It is removed on release; a lock file left by a killed sweep is not
+    locked and is simply taken over.  Removing it under the lock is safe because a process that
+    locked a file meanwhile unlinked checks, once it holds the lock, that the path still names
+    that file, and starts again if not.  Without ``fcntl`` (Windows) there is no lock.
+    """
+
+    def __init__(self, out_path: Path, *, wait: bool, on_wait: Callable[[str], None]) -> None:
+        self.out_path = out_path
+        self.path = out_path.with_name(out_path.name + ".lock")
+        self._wait = wait
+        self._on_wait = on_wait
+        self._fd: int | None = None
+        self._created_dirs: list[Path] = []
+
+    def __enter__(self) -> _OutputLock:
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX
+            return self
+        self._make_parents()
+        try:
+            while True:
+                fd = self._open()
+                try:
+                    if self._lock(fcntl, fd) and self._still_linked(fd):
+                        break
+                except BaseException:
+                    os.close(fd)
+                    raise
+                os.close(fd)
+        except BaseException:
+            self._remove_created_dirs()
+            raise
+        self._fd = fd
+        owner = f"{os.getpid()} {socket.gethostname()} {time.strftime('%Y-%m-%dT%H:%M:%S%z')}\n"
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, owner.encode(), 0)
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.release()
+
+    def release(self) -> None:
+        """Remove the lock file and unlock (idempotent)."""
+        if self._fd is None:
+            return
+        try:
+            self.path.unlink()
+        except OSError:
+            pass  # already gone; the lock is released by closing anyway
+        os.close(self._fd)
+        self._fd = None
+
+    def remove_created_dirs(self) -> None:
+        """Remove the parent directories this lock created, if they are empty."""
+        self._remove_created_dirs()
+
+    def _make_parents(self) -> None:
+        missing = [p for p in reversed(self.out_path.parents) if not p.exists()]
+        try:
+            self.out_path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InvalidInputError(
+                f"{self.out_path}: cannot create its directory ({exc}); choose a writable place"
+            ) from exc
+        self._created_dirs = missing
+
+    def _remove_created_dirs(self) -> None:
+        for directory in reversed(self._created_dirs):
+            try:
+                directory.rmdir()
+            except OSError:
+                break  # not empty (or not ours any more): keep it and its parents
+        self._created_dirs = []
+
+    def _open(self) -> int:
+        try:
+            return os.open(self.path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except OSError as exc:
+            raise InvalidInputError(
+                f"{self.out_path}: cannot create the lock file {self.path} ({exc}); a sweep "
+                "locks its output while it writes it; choose an output in a writable directory"
+            ) from exc
+
+    def _lock(self, fcntl, fd: int) -> bool:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except BlockingIOError:
+            pass
+        owner = self._owner(fd)
+        if not self._wait:
+            raise InvalidInputError(
+                f"{self.out_path}: another sweep is writing this file ({owner}, per "
+                f"{self.path}); wait for it to finish, pass wait=True (--wait) to run after it, "
+                "or choose another output"
+            )
+        self._on_wait(
+            f"{self.out_path}: waiting for the sweep that is writing it ({owner}) to finish"
+        )
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        return True
+
+    def _still_linked(self, fd: int) -> bool:
+        try:
+            st = os.stat(self.path)
+        except FileNotFoundError:
+            return False
+        own = os.fstat(fd)
+        return (st.st_dev, st.st_ino) == (own.st_dev, own.st_ino)
+
+    @staticmethod
+    def _owner(fd: int) -> str:
+        try:
+            text = os.pread(fd, 512, 0).decode("utf-8", "replace").split()
+        except OSError:
+            text = []
+        if len(text) >= 3 and text[0].isdigit():
+            return f"process {text[0]} on {text[1]}, since {text[2]}"
+        return "a process that is starting"
+
+
+def _parse_record(line: bytes) -> dict:
+    """The record on one line, or ValueError saying why the line is not one."""
+    rec = json.loads(line)
+    if not isinstance(rec, dict):
+        raise ValueError(f"expected a JSON object but found {type(rec).__name__}")
+    missing = [k for k in RECORD_KEYS if k not in rec]
+    if missing:
+        raise ValueError(f"missing record key(s) {', '.join(missing)}")
+    if not (
+        isinstance(rec["id"], str)
+        and _is_int(rec["index"])
+        and isinstance(rec["params"], dict)
+        and rec["status"] in _STATUSES
+    ):
+        raise ValueError("id, index, params or status is not of a record's type")
+    return rec
+
 
 def _read_jsonl(path: Path) -> tuple[list[dict], int]:
-    """Records of ``path`` and the byte length of its valid part (a torn last line excluded)."""
-    data = path.read_bytes()
+    """Records of ``path`` and the byte length of its valid part (a torn last line excluded).
+
+    A sweep record file has one record per line (`RECORD_KEYS`), each line ending with a
+    newline, except maybe the last one: a write cut short by a crash, recognised by having no
+    newline and being the start of a record line.  Anything else is not a sweep record file
+    (`InvalidInputError`); nothing here modifies the file.
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InvalidInputError(f"{path}: cannot read the sweep records ({exc})") from exc
     records: list[dict] = []
     pos = 0
     lineno = 0
@@ -872,50 +1128,92 @@ def _read_jsonl(path: Path) -> tuple[list[dict], int]:
         lineno += 1
         if line.strip():
             try:
-                rec = json.loads(line)
-                if not isinstance(rec, dict) or not {"id", "index", "status", "params"} <= set(rec):
-                    raise ValueError("not a sweep record")
+                rec = _parse_record(line)
             except ValueError as exc:
-                if end == len(data):
+                if newline < 0 and _is_torn_record(line):
                     return records, pos  # the last line, torn by a crash while writing
-                raise InvalidInputError(
-                    f"{path}: line {lineno} is not a sweep record ({exc}); the file is damaged "
-                    "before its last line, so it is not resumed; repair it or use another output"
-                ) from exc
+                raise _not_a_record_file(path, lineno, exc, first=not records) from exc
             records.append(rec)
         pos = end
     return records, pos
 
 
+def _is_torn_record(line: bytes) -> bool:
+    n = min(len(line), len(_RECORD_LINE_START))
+    return line[:n] == _RECORD_LINE_START[:n]
+
+
+def _not_a_record_file(path: Path, lineno: int, exc: Exception, *, first: bool):
+    if first:
+        return InvalidInputError(
+            f"{path}: is not a sweep record file (line {lineno}: {exc}; expected one JSON record "
+            f"per line with the keys {', '.join(RECORD_KEYS)}); it was left untouched; choose "
+            "another output"
+        )
+    return InvalidInputError(
+        f"{path}: line {lineno} is not a sweep record ({exc}); the file is damaged before its "
+        "last line, so it is not resumed and was left untouched; repair it or choose another "
+        "output"
+    )
+
+
+def _is_record_file_start(path: Path) -> bool:
+    """True when ``path`` is empty or its first line is a record (or a torn one)."""
+    with path.open("rb") as fh:
+        first = fh.readline(1 << 20)
+    if not first.strip():
+        return True
+    if not first.endswith(b"\n"):
+        return _is_torn_record(first) or _is_record(first)
+    return _is_record(first)
+
+
+def _is_record(line: bytes) -> bool:
+    try:
+        _parse_record(line)
+    except ValueError:
+        return False
+    return True
+
+
+@dataclass(frozen=True)
+class _OutputPlan:
+    """What the first record write does to the output (nothing is written before it).
+
+    ``mode``: ``"create"`` (a new file, refused if one appeared meanwhile), ``"replace"``
+    (``force``: the old records are dropped) or ``"append"`` (``resume``: the file is cut to
+    ``valid_end`` bytes, dropping a torn last line, and a missing final newline is added).
+    """
+
+    mode: str
+    valid_end: int = 0
+
+
 def _prepare_output(
     out_path: Path, spec: SweepSpec, points: list[SweepPoint], *, resume: bool, force: bool
-) -> dict[str, dict]:
-    """Check the output file and return the records already in it (latest per id)."""
+) -> tuple[dict[str, dict], _OutputPlan]:
+    """Check the output file; return the records already in it (latest per id) and the plan.
+
+    The file is not modified here: `_RecordWriter` applies the plan when the first record
+    arrives, so a sweep that fails before computing a point (a scheduler that cannot be
+    reached, Ctrl-C) leaves the output as it found it.
+    """
     if not out_path.exists():
-        out_path.parent.mkdir(parents=True, exist_ok=True)
-        return {}
+        return {}, _OutputPlan("create")
     if force:
-        out_path.unlink()
-        return {}
+        if not _is_record_file_start(out_path):
+            raise InvalidInputError(
+                f"{out_path}: is not a sweep record file (its first line is not a record), so "
+                "force=True (--force) does not overwrite it; it was left untouched; choose "
+                "another output, or remove the file yourself if it is really to be replaced"
+            )
+        return {}, _OutputPlan("replace")
     if not resume:
         raise InvalidInputError(
             f"{out_path}: the output exists; pass resume=True (--resume) to continue that sweep, "
             "force=True (--force) to overwrite it, or choose another output"
         )
     records, valid_end = _read_jsonl(out_path)
-    size = out_path.stat().st_size
-    if valid_end < size:
-        warnings.warn(
-            f"{out_path}: dropped a truncated last record ({size - valid_end} bytes, a write cut "
-            "short by a crash); that point runs again",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        with out_path.open("r+b") as fh:
-            fh.truncate(valid_end)
-    elif size and not out_path.read_bytes().endswith(b"\n"):
-        with out_path.open("ab") as fh:
-            fh.write(b"\n")
     known = {p.id for p in points}
     latest: dict[str, dict] = {}
     for rec in records:
@@ -926,18 +1224,31 @@ def _prepare_output(
                 "arguments changed); use another output, or force=True (--force) to start over"
             )
         latest[rec["id"]] = rec
-    return latest
+    size = out_path.stat().st_size
+    if valid_end < size:
+        warnings.warn(
+            f"{out_path}: dropped a truncated last record ({size - valid_end} bytes, a write cut "
+            "short by a crash); that point runs again",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    return latest, _OutputPlan("append", valid_end)
 
 
 class _RecordWriter:
-    """Append-only JSON-lines writer: one flushed, fsynced line per record."""
+    """Append-only JSON-lines writer: one flushed, fsynced line per record.
 
-    def __init__(self, path: Path) -> None:
+    The file is opened (created, replaced, or cut back to its valid part, see `_OutputPlan`)
+    when the first record is written, not before.
+    """
+
+    def __init__(self, path: Path, plan: _OutputPlan) -> None:
         self._path = path
+        self._plan = plan
         self._fh = None
+        self.n_written = 0
 
     def __enter__(self) -> _RecordWriter:
-        self._fh = self._path.open("a", encoding="utf-8")
         return self
 
     def __exit__(self, *exc_info) -> None:
@@ -946,9 +1257,34 @@ class _RecordWriter:
 
     def write(self, record: dict) -> None:
         line = json.dumps({k: record.get(k) for k in RECORD_KEYS}, allow_nan=False)
-        self._fh.write(line + "\n")
+        if self._fh is None:
+            self._fh = self._open()
+        self._fh.write((line + "\n").encode("utf-8"))
         self._fh.flush()
         os.fsync(self._fh.fileno())
+        self.n_written += 1
+
+    def _open(self):
+        try:
+            if self._plan.mode == "create":
+                return self._path.open("xb")
+            if self._plan.mode == "replace":
+                return self._path.open("wb")
+            fh = self._path.open("r+b")
+        except FileExistsError as exc:
+            raise InvalidInputError(
+                f"{self._path}: a file appeared there while the sweep started (another program "
+                "wrote it); it was left untouched; choose another output"
+            ) from exc
+        except OSError as exc:
+            raise InvalidInputError(f"{self._path}: cannot write the records ({exc})") from exc
+        fh.truncate(self._plan.valid_end)
+        fh.seek(self._plan.valid_end)
+        if self._plan.valid_end:
+            fh.seek(self._plan.valid_end - 1)
+            if fh.read(1) != b"\n":
+                fh.write(b"\n")
+        return fh
 
 
 class _Progress:
@@ -1025,9 +1361,95 @@ def _error_record(point: SweepPoint, error_type: str, message: Any) -> dict:
     return _record(point, "error", error=error)
 
 
-def _ignore_sigint() -> None:
-    # Ctrl-C goes to the whole process group; the parent alone decides how to stop.
+def _init_worker(parent_pid: int, parent_start: str | None) -> None:
+    """Initializer of a pool worker: ignore Ctrl-C, and die with the sweep process.
+
+    Ctrl-C goes to the whole process group; the parent alone decides how to stop.  A worker
+    must not outlive the sweep (after a ``kill -9`` it would hold the parent's stdout and keep
+    the forkserver and the resource tracker alive, which exit once the workers are gone): a
+    daemon thread waits for the sweep process to end, then kills the worker.  The worker's
+    parent is the forkserver, not the sweep, so ``PR_SET_PDEATHSIG`` alone would not do; it is
+    set too, for a forkserver that dies.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _set_parent_death_signal()
+    pidfd = None
+    if hasattr(os, "pidfd_open"):
+        try:
+            pidfd = os.pidfd_open(parent_pid)
+        except ProcessLookupError:
+            _kill_self()
+        except OSError:
+            pidfd = None  # an old kernel: poll instead
+    if not _is_alive(parent_pid, parent_start):
+        _kill_self()  # the sweep died before this worker started (its pid may be reused)
+    threading.Thread(
+        target=_watch_parent,
+        args=(parent_pid, parent_start, pidfd),
+        name="fuzzypdc-sweep-watchdog",
+        daemon=True,
+    ).start()
+
+
+#: Seconds between two checks of the sweep process where it cannot be waited for (no pidfd).
+_WATCHDOG_POLL = 0.2
+
+
+def _watch_parent(parent_pid: int, parent_start: str | None, pidfd: int | None) -> None:
+    if pidfd is not None:
+        import select
+
+        select.select([pidfd], [], [])  # readable once the process has ended
+    else:
+        while _is_alive(parent_pid, parent_start):
+            time.sleep(_WATCHDOG_POLL)
+    _kill_self()
+
+
+def _kill_self() -> None:
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _set_parent_death_signal() -> None:
+    """Linux: SIGKILL this process when its parent (the forkserver) ends; elsewhere nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - no libc prctl
+        pass
+
+
+def _process_start_time(pid: int) -> str | None:
+    """The start time of ``pid`` from /proc (clock ticks since boot), None where unknown."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    fields = stat.rsplit(")", 1)[-1].split()
+    return fields[19] if len(fields) > 19 else None  # field 22 of proc(5); fields[0] is field 3
+
+
+def _is_alive(pid: int, start: str | None) -> bool:
+    """True while process ``pid`` runs and is the one that started at ``start``."""
+    if start is not None:
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+        except OSError:
+            return False
+        fields = stat.rsplit(")", 1)[-1].split()
+        return len(fields) > 19 and fields[19] == start and fields[0] not in ("Z", "X")
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 class _WorkerLost(Exception):
@@ -1047,7 +1469,10 @@ class _PoolBackend:
 
     def _new_pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
-            max_workers=self.n_workers, mp_context=self._ctx, initializer=_ignore_sigint
+            max_workers=self.n_workers,
+            mp_context=self._ctx,
+            initializer=_init_worker,
+            initargs=(os.getpid(), _process_start_time(os.getpid())),
         )
 
     def submit(self, fn, point, fixed):
