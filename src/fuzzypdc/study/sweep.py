@@ -92,6 +92,9 @@ CONFIG_KEYS = ("name", "point", "grid", "random", "n_samples", "seed", "fixed")
 #: Keys of one JSON-lines record, in the order they are written.
 RECORD_KEYS = ("id", "index", "params", "status", "result", "error", "duration", "worker")
 
+#: Seconds a Dask client tries to reach a scheduler address before the sweep is refused.
+SCHEDULER_CONNECT_TIMEOUT = 20.0
+
 #: Lines of traceback kept in an error record (the tail, where the cause is).
 TRACEBACK_TAIL_LINES = 25
 
@@ -1424,25 +1427,27 @@ def _set_parent_death_signal() -> None:
         pass
 
 
-def _process_start_time(pid: int) -> str | None:
-    """The start time of ``pid`` from /proc (clock ticks since boot), None where unknown."""
+def _proc_stat(pid: int) -> list[str] | None:
+    """Fields 3.. of ``/proc/<pid>/stat`` (state, ppid, ..., starttime), None if unreadable."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
     except OSError:
         return None
-    fields = stat.rsplit(")", 1)[-1].split()
-    return fields[19] if len(fields) > 19 else None  # field 22 of proc(5); fields[0] is field 3
+    fields = stat.rsplit(")", 1)[-1].split()  # the command name may hold spaces and ')'
+    return fields if len(fields) > 19 else None
+
+
+def _process_start_time(pid: int) -> str | None:
+    """The start time of ``pid`` (clock ticks since boot, field 22 of proc(5)), or None."""
+    fields = _proc_stat(pid)
+    return None if fields is None else fields[19]
 
 
 def _is_alive(pid: int, start: str | None) -> bool:
-    """True while process ``pid`` runs and is the one that started at ``start``."""
+    """True while process ``pid`` runs and is the one that started at ``start`` (if known)."""
     if start is not None:
-        try:
-            stat = Path(f"/proc/{pid}/stat").read_text()
-        except OSError:
-            return False
-        fields = stat.rsplit(")", 1)[-1].split()
-        return len(fields) > 19 and fields[19] == start and fields[0] not in ("Z", "X")
+        fields = _proc_stat(pid)
+        return fields is not None and fields[19] == start and fields[0] not in ("Z", "X")
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -1538,7 +1543,7 @@ class _DaskBackend:
                     )
                 self._client = distributed.Client(self._cluster)
             else:
-                self._client = distributed.Client(scheduler, timeout="20s")
+                self._client = distributed.Client(scheduler, timeout=SCHEDULER_CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
             if self._cluster is not None:
                 self._cluster.close()
