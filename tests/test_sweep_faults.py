@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from fuzzypdc.cli import main as cli_main
-from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.errors import ConfigError, InvalidInputError
 from fuzzypdc.study import sweep as sweep_module
 from fuzzypdc.study.sweep import (
     RECORD_KEYS,
@@ -149,10 +149,15 @@ def _group_processes(pgid: int) -> dict[int, str]:
 
 
 @pytest.mark.skipif(sys.platform != "linux", reason="process groups read from /proc or psutil")
-def test_kill_9_of_a_sweep_leaves_no_process_and_releases_its_stdout(tmp_path):
+@pytest.mark.parametrize("backend", ["pool", "dask-local"])
+def test_kill_9_of_a_sweep_leaves_no_process_and_releases_its_stdout(tmp_path, backend):
+    if backend == "dask-local":
+        pytest.importorskip("distributed")
     config, gate, markers = _gated_config(tmp_path)
     out = tmp_path / "out.jsonl"
     args = ["sweep", "--config", str(config), "--out", str(out), "--workers", str(N_WORKERS)]
+    if backend == "dask-local":
+        args += ["--scheduler", "local"]
     proc = _start_cli(
         [*args, "--quiet"],
         stdout=subprocess.PIPE,
@@ -164,8 +169,10 @@ def test_kill_9_of_a_sweep_leaves_no_process_and_releases_its_stdout(tmp_path):
         group = _group_processes(proc.pid)
         commands = " ".join(group.values())
         # The helpers the issue found alive: the forkserver, the resource tracker, the workers.
-        assert "forkserver" in commands and "resource_tracker" in commands
-        assert len(group) >= 3 + N_WORKERS
+        assert "resource_tracker" in commands
+        if backend == "pool":
+            assert "forkserver" in commands
+        assert len(group) >= 2 + N_WORKERS
         os.kill(proc.pid, signal.SIGKILL)
         # stdout and stderr reach EOF only when no process holds them any more.
         proc.communicate(timeout=DEATH_TIMEOUT)
@@ -426,20 +433,37 @@ def test_an_output_that_is_a_directory_is_refused(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results", "sweep.toml"]
 
 
-def test_an_output_under_a_file_and_figures_into_a_file_are_refused_first(tmp_path, capsys):
+def test_an_output_under_a_file_is_refused_and_nothing_created(tmp_path, capsys):
     config = tmp_path / "sweep.toml"
     config.write_text('name = "t"\npoint = "toy"\n[grid]\nx = [0.0]\n')
     blocker = tmp_path / "plain"
     blocker.write_text("x")
-    code, err = _cli(
-        ["sweep", "--config", str(config), "--out", str(blocker / "o.jsonl"), "--quiet"], capsys
-    )
+    out = blocker / "sub" / "o.jsonl"
+    code, err = _cli(["sweep", "--config", str(config), "--out", str(out), "--quiet"], capsys)
     assert code == 2 and str(blocker) in err
-    out = tmp_path / "o.jsonl"
-    argv = ["sweep", "--config", str(config), "--out", str(out), "--quiet"]
-    code, err = _cli([*argv, "--figures", str(blocker)], capsys)
-    assert code == 2 and "--figures" in err and str(blocker) in err
-    assert not out.exists()  # refused before the sweep ran
+    assert blocker.read_text() == "x"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plain", "sweep.toml"]
+
+
+def test_sweeps_too_large_to_hold_and_absurd_worker_counts_are_refused(tmp_path):
+    grid = {name: list(range(100)) for name in ("a", "b", "c", "d")}
+    with pytest.raises(ConfigError, match=r"grid: 100 \(a\) x .* = 100000000 points"):
+        SweepSpec(name="t", point="toy", grid=grid)
+    with pytest.raises(ConfigError, match="n_samples"):
+        SweepSpec(name="t", point="toy", random={"x": [0.0, 1.0]}, n_samples=10**9, seed=0)
+    for n_workers in (0, 10**6, 2.0, True):
+        with pytest.raises(InvalidInputError, match="n_workers"):
+            run_sweep(_spec(), tmp_path / "o.jsonl", n_workers=n_workers, progress=False)
+    with pytest.raises(InvalidInputError, match="wait"):
+        run_sweep(_spec(), tmp_path / "o.jsonl", wait="yes", progress=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_config_that_is_not_utf8_is_a_config_error_naming_it(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_bytes('name = "\u00e9"\npoint = "toy"\n[grid]\nx = [1.0]\n'.encode("latin-1"))
+    with pytest.raises(ConfigError, match="sweep.toml.*UTF-8"):
+        SweepSpec.from_toml(path)
 
 
 def _closed_port_address() -> str:

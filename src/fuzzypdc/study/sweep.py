@@ -92,6 +92,10 @@ CONFIG_KEYS = ("name", "point", "grid", "random", "n_samples", "seed", "fixed")
 #: Keys of one JSON-lines record, in the order they are written.
 RECORD_KEYS = ("id", "index", "params", "status", "result", "error", "duration", "worker")
 
+#: Most points a sweep may have: its points and their records are held in memory.  Split a
+#: larger study into several sweeps (each with its own output).
+MAX_POINTS = 1_000_000
+
 #: Seconds a Dask client tries to reach a scheduler address before the sweep is refused.
 SCHEDULER_CONNECT_TIMEOUT = 20.0
 
@@ -300,6 +304,11 @@ class SweepSpec:
             raise ConfigError(f"{path}: cannot read the sweep config ({exc})") from exc
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{path}: not valid TOML ({exc})") from exc
+        except UnicodeDecodeError as exc:
+            raise ConfigError(
+                f"{path}: not a UTF-8 text file ({exc.reason} at byte {exc.start}); a sweep "
+                "config is TOML, which is UTF-8: save it as UTF-8"
+            ) from exc
         return cls.from_dict(data, source=str(path))
 
     @property
@@ -819,6 +828,13 @@ def _validate_grid(spec: SweepSpec, source: str, bad: Callable) -> None:
         for v in values:
             _check_json_value(source, f"grid.{name}", v)
         grid[name] = list(values)
+    n_points = math.prod(len(v) for v in grid.values())
+    if n_points > MAX_POINTS:
+        sizes = " x ".join(f"{len(v)} ({k})" for k, v in grid.items())
+        raise ConfigError(
+            f"{source}: grid: {sizes} = {n_points} points, more than the {MAX_POINTS} a sweep "
+            "holds; expected fewer values, or split the grid into several sweeps"
+        )
     object.__setattr__(spec, "grid", grid)
 
 
@@ -840,6 +856,10 @@ def _validate_random(spec: SweepSpec, source: str, bad: Callable) -> None:
     object.__setattr__(spec, "random", ranges)
     if spec.n_samples is None or not _is_int(spec.n_samples) or spec.n_samples < 1:
         raise bad("n_samples", "a positive integer (random sweeps need it)", spec.n_samples)
+    if spec.n_samples > MAX_POINTS:
+        raise bad(
+            "n_samples", f"at most {MAX_POINTS} (split larger samples into sweeps)", spec.n_samples
+        )
     if spec.seed is None or not _is_int(spec.seed) or spec.seed < 0:
         raise bad("seed", "an integer >= 0 (random sweeps are seeded, e.g. seed = 0)", spec.seed)
 
@@ -879,8 +899,12 @@ def _check_run_options(scheduler, n_workers, resume, force, retries, max_points,
             f"address like 'tcp://HOST:PORT' but found {scheduler!r}"
         )
     if n_workers is not None:
-        if not _is_int(n_workers) or n_workers < 1:
-            raise InvalidInputError(f"n_workers: expected an integer >= 1 but found {n_workers!r}")
+        most = _max_workers()
+        if not _is_int(n_workers) or not 1 <= n_workers <= most:
+            raise InvalidInputError(
+                f"n_workers: expected an integer from 1 to {most} (worker processes on this "
+                f"machine of {os.cpu_count() or 1} cores) but found {n_workers!r}"
+            )
         if scheduler not in (None, "local"):
             raise InvalidInputError(
                 f"n_workers: the cluster at {scheduler} has its own workers; drop n_workers "
@@ -896,6 +920,11 @@ def _check_run_options(scheduler, n_workers, resume, force, retries, max_points,
         raise InvalidInputError(f"max_points: expected an integer >= 0 but found {max_points!r}")
     if not isinstance(wait, bool):
         raise InvalidInputError(f"wait: expected True or False but found {wait!r}")
+
+
+def _max_workers() -> int:
+    """Most local worker processes: a few per core (points that wait), never thousands."""
+    return max(64, 8 * (os.cpu_count() or 1))
 
 
 def _check_point_signature(fn: Callable, spec: SweepSpec, sample: SweepPoint) -> None:

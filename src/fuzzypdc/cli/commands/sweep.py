@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-from pathlib import Path
 
 from fuzzypdc.errors import FuzzyPDCError, InvalidInputError
 
@@ -25,15 +23,18 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
             "Run a sweep over named parameters. Each finished point is appended to the JSON-lines "
             "output at once, so an interrupted sweep continues with --resume and loses no "
             "finished point. A failing point is recorded with its error; the sweep goes on. "
-            "The output is locked while the sweep writes it (a sibling OUT.lock file): a second "
-            "sweep on the same file is refused, or waits with --wait. A file that is not a sweep "
-            "record file is never modified. "
             "Exit code 0 when the sweep ran (failed points are data: see the summary), 2 for a "
-            "bad config, option or output, 130 when interrupted."
+            "bad config or option, 130 when interrupted."
         ),
     )
     parser.add_argument("--config", required=True, help="sweep config (TOML)")
-    parser.add_argument("--out", required=True, help="output file, one JSON record per line")
+    parser.add_argument(
+        "--out",
+        required=True,
+        help="output file, one JSON record per line; locked while the sweep writes it (a "
+        "sibling OUT.lock file), so a second sweep on it is refused (or waits, --wait); a file "
+        "that is not a sweep record file is never modified",
+    )
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument(
         "--resume", action="store_true", help="continue the sweep in --out, skipping done points"
@@ -94,8 +95,6 @@ def run(args: argparse.Namespace) -> int:
     from fuzzypdc.study.sweep import SweepSpec, run_sweep
 
     try:
-        if args.figures is not None:
-            _check_figures_dir(args.figures)
         spec = SweepSpec.from_toml(args.config)
         result = run_sweep(
             spec,
@@ -149,25 +148,6 @@ def run(args: argparse.Namespace) -> int:
                 else f"figures: none fit these records (nothing written to {args.figures})"
             )
     return 0
-
-
-def _check_figures_dir(directory: str) -> None:
-    """Refuse a --figures directory that cannot be written, before the sweep runs."""
-    path = Path(directory)
-    if path.exists() and not path.is_dir():
-        raise InvalidInputError(
-            f"--figures {directory}: is a file; expected a directory for the figures"
-        )
-    existing = next((p for p in (path, *path.parents) if p.exists()), None)
-    if existing is not None and not existing.is_dir():
-        raise InvalidInputError(
-            f"--figures {directory}: {existing} is a file, not a directory; choose another "
-            "directory for the figures"
-        )
-    if existing is not None and not os.access(existing, os.W_OK | os.X_OK):
-        raise InvalidInputError(
-            f"--figures {directory}: {existing} is not writable; choose another directory"
-        )
 
 
 def _write_figures(records, directory) -> list:
