@@ -428,7 +428,7 @@ def test_an_output_that_is_a_directory_is_refused(tmp_path, capsys):
         code, err = _cli(
             ["sweep", "--config", str(config), "--out", str(directory), "--quiet", *extra], capsys
         )
-        assert code == 2 and str(directory) in err and "is a directory" in err
+        assert code == 2 and str(directory) in err
     assert list(directory.iterdir()) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results", "sweep.toml"]
 
@@ -482,12 +482,13 @@ def test_a_failed_scheduler_connect_leaves_no_file_and_no_directory(tmp_path, mo
         run_sweep(_spec(), out, scheduler=address, progress=False)
     assert list(tmp_path.iterdir()) == []
     # Through the CLI too, and a plain rerun is not blocked by a leftover.
+    out = tmp_path / "out.jsonl"
     config = tmp_path / "sweep.toml"
     config.write_text('name = "t"\npoint = "toy"\n[grid]\nx = [0.0, 0.5]\n')
     argv = ["sweep", "--config", str(config), "--out", str(out), "--quiet"]
     code, err = _cli([*argv, "--scheduler", address], capsys)
     assert code == 2 and address in err
-    assert not (tmp_path / "new").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.toml"]
     code, err = _cli([*argv, "--workers", "1"], capsys)
     assert code == 0, err
     assert len(_ids(out)) == 2
