@@ -260,6 +260,17 @@ def test_a_second_sweep_on_a_held_output_is_refused_naming_the_holder(tmp_path):
     assert not lock.path.exists()
 
 
+def test_a_sweep_through_a_symbolic_link_shares_the_lock_of_its_target(tmp_path):
+    out = tmp_path / "out.jsonl"
+    out.write_bytes(b"")
+    link = tmp_path / "link.jsonl"
+    link.symlink_to(out)
+    with _OutputLock(link, wait=False, on_wait=print):
+        with pytest.raises(InvalidInputError, match="another sweep is writing"):
+            run_sweep(_spec(), out, resume=True, n_workers=1, progress=False)
+    assert out.read_bytes() == b""
+
+
 def test_a_stale_lock_file_of_a_killed_sweep_is_taken_over(tmp_path):
     out = tmp_path / "out.jsonl"
     stale = tmp_path / "out.jsonl.lock"

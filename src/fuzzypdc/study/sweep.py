@@ -603,15 +603,13 @@ def _run_points(
     """Run the points not finished in ``previous``; return (to do, left over, new records)."""
     finished = {pid for pid, rec in previous.items() if rec["status"] == "ok" or not retry_failed}
     todo = [p for p in all_points if p.id not in finished]
-    n_todo = len(todo)
     n_remaining = 0
     if max_points is not None and len(todo) > max_points:
         n_remaining = len(todo) - max_points
         todo = todo[:max_points]
-        n_todo = len(todo)
     new_records: dict[str, dict] = {}
     if not todo:
-        return n_todo, n_remaining, new_records
+        return 0, n_remaining, new_records
     with (
         _RecordWriter(out_path, plan) as writer,
         _Progress(spec.name, len(todo), enabled=progress) as bar,
@@ -627,7 +625,7 @@ def _run_points(
             _execute(backend, fn, spec.fixed, todo, emit, retries=retries)
         finally:
             backend.close()
-    return n_todo, n_remaining, new_records
+    return len(todo), n_remaining, new_records
 
 
 def _backend_name(scheduler: str | None) -> str:
@@ -1006,7 +1004,9 @@ class _OutputLock:
 
     def __init__(self, out_path: Path, *, wait: bool, on_wait: Callable[[str], None]) -> None:
         self.out_path = out_path
-        self.path = out_path.with_name(out_path.name + ".lock")
+        # Next to the file itself: two sweeps reaching it through different links share a lock.
+        target = out_path.resolve()
+        self.path = target.with_name(target.name + ".lock")
         self._wait = wait
         self._on_wait = on_wait
         self._fd: int | None = None
