@@ -16,6 +16,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import pytest
@@ -187,6 +188,37 @@ def test_kill_9_of_a_sweep_leaves_no_process_and_releases_its_stdout(tmp_path, b
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+
+
+def test_an_aborted_pool_kills_its_running_workers_instead_of_awaiting_them(tmp_path):
+    gate, markers = tmp_path / "gate", tmp_path / "markers"
+    markers.mkdir()
+    fixed = {
+        "block_above": -1.0,
+        "gate": str(gate),
+        "marker_dir": str(markers),
+        "gate_timeout": FAULT_TIMEOUT,
+    }
+    point = _spec().points()[1]
+    backend = sweep_module._PoolBackend(1)
+    try:
+        future = backend.submit(toy_point, point, fixed)
+        _wait_for(lambda: _n_blocked(markers) >= 1, "the point at the gate")
+        worker_pid = int(next(markers.glob("blocked-*")).name.rsplit("-", 2)[1])
+        backend.close(abort=True)  # the gate is shut: returns only because the worker is killed
+        # Killed, not finished: awaited, the point would have become a TimeoutError record.
+        assert isinstance(future.exception(timeout=0), BrokenProcessPool)
+        assert not _is_alive(worker_pid, None) or _process_state(worker_pid) == "Z"
+    finally:
+        gate.touch()
+        backend.close()
+
+
+def _process_state(pid: int) -> str | None:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return None
 
 
 def _sleeper() -> subprocess.Popen:

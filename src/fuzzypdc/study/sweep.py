@@ -623,8 +623,10 @@ def _run_points(
         backend = _make_backend(scheduler, n_workers, retries)
         try:
             _execute(backend, fn, spec.fixed, todo, emit, retries=retries)
-        finally:
-            backend.close()
+        except BaseException:
+            backend.close(abort=True)
+            raise
+        backend.close()
     return len(todo), n_remaining, new_records
 
 
@@ -1541,7 +1543,19 @@ class _PoolBackend:
         done = _futures_wait(list(futures)).done
         return [f for f in done if not f.cancelled()]
 
-    def close(self) -> None:
+    def close(self, *, abort: bool = False) -> None:
+        """Shut the pool down; ``abort`` kills the workers first instead of awaiting them.
+
+        Aborting is for a sweep that stops on an exception (a second Ctrl-C, SIGTERM raised as
+        an exception, a failed write): what still runs will not be recorded, so waiting for it
+        would only delay the exit by the longest point.
+        """
+        if abort:
+            for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+                try:
+                    process.kill()
+                except (OSError, ValueError, AttributeError):
+                    pass  # already gone
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -1605,7 +1619,8 @@ class _DaskBackend:
         self._client.cancel([f for f in futures if f.status != "finished"])
         return finished
 
-    def close(self) -> None:
+    def close(self, *, abort: bool = False) -> None:
+        # Closing the client releases its futures either way; the scheduler stops them.
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
