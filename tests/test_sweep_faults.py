@@ -16,6 +16,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from concurrent.futures import Future
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
@@ -212,6 +213,38 @@ def test_an_aborted_pool_kills_its_running_workers_instead_of_awaiting_them(tmp_
     finally:
         gate.touch()
         backend.close()
+
+
+class _Terminated(KeyboardInterrupt):
+    """What the CLI raises on SIGTERM: a KeyboardInterrupt subclass."""
+
+
+class _BackendStoppedWhileWaiting:
+    """A backend whose first wait is cut by ``exc`` while one point runs."""
+
+    window = 1
+
+    def __init__(self, exc: BaseException) -> None:
+        self.exc = exc
+        self.interrupted = False
+
+    def submit(self, fn, point, fixed):
+        return Future()  # never finishes: it is the point still running
+
+    def wait(self, futures):
+        raise self.exc
+
+    def interrupt(self, futures):
+        self.interrupted = True
+        return []
+
+
+@pytest.mark.parametrize(("exc", "awaits"), [(KeyboardInterrupt(), True), (_Terminated(), False)])
+def test_ctrl_c_awaits_the_running_points_but_termination_does_not(exc, awaits):
+    backend = _BackendStoppedWhileWaiting(exc)
+    with pytest.raises(type(exc)):
+        sweep_module._execute(backend, toy_point, {}, _spec().points(), [].append, retries=0)
+    assert backend.interrupted is awaits
 
 
 def _process_state(pid: int) -> str | None:

@@ -1655,14 +1655,18 @@ def _execute(
 
     Ctrl-C (SIGINT) stops the sweep while it waits for a point (see `_SigintGuard`): points not
     started are cancelled, running ones are awaited and recorded, then KeyboardInterrupt is
-    raised again.  A second Ctrl-C stops that wait too.
+    raised again.  A second Ctrl-C stops that wait too.  A subclass of KeyboardInterrupt (the
+    CLI raises one for SIGTERM) stops at once: the points in flight are not awaited, and the
+    caller kills the workers (`_PoolBackend.close`); they run again on resume.
     """
     pending = deque(todo)
     in_flight: dict[Any, SweepPoint] = {}
     try:
         with _SigintGuard() as guard:
             _execute_loop(backend, fn, fixed, pending, in_flight, emit, guard, retries=retries)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if type(exc) is not KeyboardInterrupt:
+            raise  # terminated, not interrupted: do not wait for the running points
         # Keep what already ran: points not started are cancelled, running ones are recorded.
         for fut in backend.interrupt(list(in_flight)):
             try:
