@@ -28,12 +28,27 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--config", required=True, help="sweep config (TOML)")
-    parser.add_argument("--out", required=True, help="output file, one JSON record per line")
+    parser.add_argument(
+        "--out",
+        required=True,
+        help="output file, one JSON record per line; locked while the sweep writes it (a "
+        "sibling OUT.lock file), so a second sweep on it is refused (or waits, --wait); a file "
+        "that is not a sweep record file is never modified",
+    )
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument(
         "--resume", action="store_true", help="continue the sweep in --out, skipping done points"
     )
-    mode.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    mode.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite an existing --out (only a sweep record file: anything else is refused)",
+    )
+    parser.add_argument(
+        "--wait",
+        action="store_true",
+        help="when another sweep is writing --out, wait until it is done instead of refusing",
+    )
     parser.add_argument(
         "--retry-failed",
         action="store_true",
@@ -92,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
             retries=args.retries,
             max_points=args.max_points,
             progress=not args.quiet,
+            wait=args.wait,
         )
     except InvalidInputError as exc:  # ConfigError included: bad config, options or output
         print(f"fuzzypdc sweep: error: {exc}", file=sys.stderr)
