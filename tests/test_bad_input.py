@@ -359,7 +359,6 @@ def test_a_bad_sweep_file_is_refused_naming_the_key(tmp_path, text, fragment):
         assert str(path) in message
 
 
-@pytest.mark.xfail(reason="study/sweep.py (part C) reads a non-UTF-8 sweep file unguarded")
 def test_a_latin1_sweep_file_is_refused(tmp_path):
     from fuzzypdc.study.sweep import SweepSpec
 
