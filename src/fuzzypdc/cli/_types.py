@@ -27,9 +27,7 @@ def real(*, minimum: float | None = None, strict: bool = False, unit: str = ""):
                 f"expected a finite number{bound}{suffix} but found {text!r}"
             )
         if minimum is not None and (value < minimum or (strict and value == minimum)):
-            raise argparse.ArgumentTypeError(
-                f"expected a number{bound}{suffix} but found {text!r}"
-            )
+            raise argparse.ArgumentTypeError(f"expected a number{bound}{suffix} but found {text!r}")
         return value
 
     parse.__name__ = "number"

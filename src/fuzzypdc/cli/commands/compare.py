@@ -7,14 +7,13 @@ import json
 import sys
 from pathlib import Path
 
+from fuzzypdc.cli._types import count, names
+from fuzzypdc.errors import InvalidInputError
+
 __all__ = ["add_parser", "run"]
 
 #: Scenarios whose trajectories are drawn overlaid when --out is given.
 OVERLAY_SCENARIOS = ("paper_a", "s_curve")
-
-
-def _names(text):
-    return [t.strip() for t in text.split(",") if t.strip()]
 
 
 _DESCRIPTION = (
@@ -65,13 +64,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--controllers",
-        type=_names,
+        type=names,
         default=None,
         help="comma-separated controller names (default: all but mpc)",
     )
     parser.add_argument(
         "--scenarios",
-        type=_names,
+        type=names,
         default=None,
         help="comma-separated scenario names (default: the whole suite)",
     )
@@ -82,14 +81,30 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "and seed for all) and compare the tuned ones",
     )
     parser.add_argument(
-        "--budget", type=int, default=None, help="tuning evaluations per controller (default 40)"
+        "--budget",
+        type=count(minimum=1, what="a number of evaluations"),
+        default=None,
+        help="tuning evaluations per controller, with --tune (default 40)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of scenarios and tuning")
     parser.add_argument(
-        "--n-initial", type=int, default=3, help="initial errors per scenario (default 3)"
+        "--seed",
+        type=count(minimum=0, what="a seed"),
+        default=0,
+        help="seed of scenarios and tuning",
+    )
+    parser.add_argument(
+        "--n-initial",
+        type=count(minimum=1, what="a number of initial errors"),
+        default=3,
+        help="initial errors per scenario (default 3)",
     )
     parser.add_argument(
         "--out", default=None, help="folder for comparison.json, comparison.csv and figures"
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing --out folder (only once the new one is complete)",
     )
     parser.add_argument("--json", action="store_true", help="print the comparison as JSON")
     parser.set_defaults(run=run)
@@ -98,7 +113,18 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run the comparison; write files to ``--out``; print a table or JSON."""
-    from fuzzypdc.io import to_jsonable
+    from fuzzypdc.io import check_output_path, report_dir, stdout_to_stderr, to_jsonable
+
+    if args.budget is not None and not args.tune:
+        raise InvalidInputError(
+            f"--budget {args.budget} without --tune: the budget is the number of tuning "
+            "evaluations; add --tune or drop --budget"
+        )
+    if args.out is not None:
+        check_output_path(args.out, option="--out", kind="folder", force=args.force)
+    elif args.force:
+        raise InvalidInputError("--force without --out: there is nothing to replace; drop it")
+
     from fuzzypdc.study.compare import RANKED_METRICS, run_comparison
 
     quiet = args.json
@@ -107,18 +133,20 @@ def run(args: argparse.Namespace) -> int:
         if not quiet:
             print(f"  {ctrl:>10s} on {scen}", file=sys.stderr)
 
-    result = run_comparison(
-        args.controllers,
-        args.scenarios,
-        tune=args.tune,
-        budget=args.budget,
-        seed=args.seed,
-        n_initial=args.n_initial,
-        keep_results=args.out is not None,
-        progress=progress,
-    )
-    if args.out is not None:
-        _write(result, Path(args.out))
+    with stdout_to_stderr(args.json):
+        result = run_comparison(
+            args.controllers,
+            args.scenarios,
+            tune=args.tune,
+            budget=args.budget,
+            seed=args.seed,
+            n_initial=args.n_initial,
+            keep_results=args.out is not None,
+            progress=progress,
+        )
+        if args.out is not None:
+            with report_dir(args.out, force=args.force) as tmp:
+                _write(result, Path(tmp))
     if args.json:
         print(json.dumps(to_jsonable(result.to_dict()), indent=2, allow_nan=False))
     else:
@@ -134,7 +162,6 @@ def _write(result, out: Path) -> None:
     from fuzzypdc.io import write_json
     from fuzzypdc.report.plots.compare import metric_panel, trajectories_overlay
 
-    out.mkdir(parents=True, exist_ok=True)
     write_json(out / "comparison.json", result.to_dict())
     result.to_csv(out / "comparison.csv")
     if result.tuning:

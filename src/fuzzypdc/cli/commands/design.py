@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
+from fuzzypdc.cli._types import real
+from fuzzypdc.errors import InvalidInputError
 
 __all__ = ["add_parser", "run"]
 
@@ -21,9 +22,15 @@ def add_parser(subparsers):
     p.add_argument("--path", choices=["a", "b", "c", "d"], help="one of the paper's paths")
     p.add_argument("--objective", choices=["feasibility", "max-decay", "guaranteed-cost"])
     p.add_argument("--conditions", choices=["tanaka-wang", "tuan"])
-    p.add_argument("--decay-rate", type=float, help="imposed decay rate of V [1/s]")
     p.add_argument(
-        "--input-bound", type=float, help="bound on |u_B| over the certified ellipsoid through e0"
+        "--decay-rate",
+        type=real(minimum=0.0, unit="[1/s]"),
+        help="imposed decay rate of V [1/s], >= 0 (0: none); not with --objective max-decay",
+    )
+    p.add_argument(
+        "--input-bound",
+        type=real(minimum=0.0, strict=True),
+        help="bound on |u_B| over the certified ellipsoid through e0, > 0",
     )
     p.add_argument(
         "--certified-start",
@@ -36,7 +43,23 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from fuzzypdc.io import to_jsonable
+    from fuzzypdc.io import check_input_file, stdout_to_stderr
+
+    if args.objective == "max-decay" and args.decay_rate is not None:
+        raise InvalidInputError(
+            f"--decay-rate {args.decay_rate:g} with --objective max-decay: expected one of them "
+            "(max-decay maximises the decay rate, so an imposed one would be ignored); drop "
+            "--decay-rate or choose another --objective"
+        )
+    if args.config is not None:
+        check_input_file(args.config, option="--config", expected="a study configuration (TOML)")
+    with stdout_to_stderr(args.json):
+        rd, entry = _design(args)
+    _print(args, rd, entry)
+    return 0 if rd.certified else 1
+
+
+def _design(args):
     from fuzzypdc.robot.design import design_type1
     from fuzzypdc.study.config import load_config, type1_options
     from fuzzypdc.study.setup import build_reference, initial_error
@@ -62,9 +85,16 @@ def run(args) -> int:
     if args.certified_start:
         opts["region_box"] = True
     rd = design_type1(reference, e0=e0, box=box, name="type1", **opts)
-    entry = rd.entry()
+    return rd, rd.entry()
+
+
+def _print(args, rd, entry) -> None:
+    import numpy as np
+
+    from fuzzypdc.io import to_jsonable
+
     if args.json:
-        print(json.dumps(to_jsonable(entry), indent=2))
+        print(json.dumps(to_jsonable(entry), indent=2, allow_nan=False))
     else:
         d = rd.design
         print(f"status:     {d.status} ({'certified' if d.certified else 'NOT certified'})")
@@ -81,4 +111,3 @@ def run(args) -> int:
             )
             print(f"start: {entry['certified_for_start']['message']}")
         print(f"time:       {d.total_time:.2f} s")
-    return 0 if rd.certified else 1

@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from fuzzypdc.errors import InvalidInputError
-
 __all__ = ["add_parser", "run"]
 
 
@@ -18,12 +14,10 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from fuzzypdc.io import atomic_write_text
+    from fuzzypdc.io import atomic_write_text, check_output_path
     from fuzzypdc.study.config import EXAMPLE_CONFIG
 
-    path = Path(args.file)
-    if path.exists() and not args.force:
-        raise InvalidInputError(f"{path} exists; pass --force to overwrite it")
+    path = check_output_path(args.file, option="FILE", kind="file", force=args.force)
     atomic_write_text(path, EXAMPLE_CONFIG)
     print(f"wrote {path}; run it with `fuzzypdc run --config {path}`")
     return 0

@@ -26,16 +26,22 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    from fuzzypdc.io import check_input_file, stdout_to_stderr, to_jsonable
+
+    if args.config is not None:
+        check_input_file(args.config, option="--config", expected="a study configuration (TOML)")
+
     from fuzzypdc.study.config import load_config
     from fuzzypdc.study.setup import build_reference
 
-    config = load_config(args.config)
-    if args.path is not None:
-        config["path"]["label"] = args.path
-        config["path"]["control_points"] = []
-    summary = build_reference(config).summary()
+    with stdout_to_stderr(args.json):
+        config = load_config(args.config)
+        if args.path is not None:
+            config["path"]["label"] = args.path
+            config["path"]["control_points"] = []
+        summary = build_reference(config).summary()
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(to_jsonable(summary), indent=2, allow_nan=False))
     else:
         for key, value in summary.items():
             print(f"{key:>12s}  {value:.10g}")

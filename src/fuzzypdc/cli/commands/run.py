@@ -19,7 +19,8 @@ def add_parser(subparsers):
     p.add_argument(
         "--force",
         action="store_true",
-        help="replace an existing report folder (only once the new one is complete)",
+        help="replace an existing report folder (only once the new one is complete); never "
+        "the current directory or a folder holding it or the configuration",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print results.json to stdout")
@@ -28,14 +29,22 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from fuzzypdc.io import to_jsonable
+    from fuzzypdc.io import check_input_file, check_output_path, stdout_to_stderr, to_jsonable
+
+    if args.config is not None:
+        check_input_file(args.config, option="--config", expected="a study configuration (TOML)")
+    check_output_path(
+        args.out, option="--out", kind="folder", force=args.force, protect=[args.config]
+    )
+
     from fuzzypdc.report.study import run_study
     from fuzzypdc.study.config import load_config
 
-    config = load_config(args.config)
-    results = run_study(config, args.out, force=args.force, quiet=args.quiet or args.json)
+    with stdout_to_stderr(args.json):
+        config = load_config(args.config)
+        results = run_study(config, args.out, force=args.force, quiet=args.quiet or args.json)
     if args.json:
-        print(json.dumps(to_jsonable(results), indent=2))
+        print(json.dumps(to_jsonable(results), indent=2, allow_nan=False))
     elif not args.quiet:
         print(f"report written to {args.out}/report.html")
     return 0

@@ -6,12 +6,11 @@ import argparse
 import json
 import sys
 
-from fuzzypdc.errors import FuzzyPDCError, InvalidInputError
+from fuzzypdc.cli._signals import EXIT_INTERRUPTED
+from fuzzypdc.cli._types import count
+from fuzzypdc.errors import InvalidInputError
 
-__all__ = ["add_parser", "run"]
-
-#: Exit code of an interrupted sweep (128 + SIGINT, the shell convention).
-EXIT_INTERRUPTED = 130
+__all__ = ["add_parser", "run", "EXIT_INTERRUPTED"]
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -24,7 +23,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
             "output at once, so an interrupted sweep continues with --resume and loses no "
             "finished point. A failing point is recorded with its error; the sweep goes on. "
             "Exit code 0 when the sweep ran (failed points are data: see the summary), 2 for a "
-            "bad config or option, 130 when interrupted."
+            "bad config, option or output path (checked before the sweep starts), 130 when "
+            "interrupted (143 on SIGTERM)."
         ),
     )
     parser.add_argument("--config", required=True, help="sweep config (TOML)")
@@ -47,18 +47,21 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--workers",
-        type=int,
+        type=count(minimum=1, what="a number of workers"),
         default=None,
         help="worker processes of the pool or the LocalCluster (default: all cores)",
     )
     parser.add_argument(
         "--retries",
-        type=int,
+        type=count(minimum=0, what="a number of retries"),
         default=2,
         help="times a point whose worker died is run again (default: 2)",
     )
     parser.add_argument(
-        "--max-points", type=int, default=None, help="run at most this many new points, then stop"
+        "--max-points",
+        type=count(minimum=1, what="a number of points"),
+        default=None,
+        help="run at most this many new points, then stop",
     )
     parser.add_argument(
         "--figures",
@@ -66,7 +69,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         metavar="DIR",
         help="after the sweep, write its figures into DIR: feasibility and best decay rate "
         "heatmaps over the two grid parameters (design sweeps), metric distributions (Monte "
-        "Carlo sweeps)",
+        "Carlo sweeps); an existing non-empty DIR only with --force or --resume",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -76,43 +79,37 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep described by ``args``; return the exit code."""
-    from fuzzypdc.io import to_jsonable
+    from fuzzypdc.io import stdout_to_stderr, to_jsonable
+
+    _check_paths(args)
+
     from fuzzypdc.study.sweep import SweepSpec, run_sweep
 
-    try:
+    with stdout_to_stderr(args.json):
         spec = SweepSpec.from_toml(args.config)
-        result = run_sweep(
-            spec,
-            args.out,
-            scheduler=args.scheduler,
-            n_workers=args.workers,
-            resume=args.resume,
-            force=args.force,
-            retry_failed=args.retry_failed,
-            retries=args.retries,
-            max_points=args.max_points,
-            progress=not args.quiet,
-        )
-    except InvalidInputError as exc:  # ConfigError included: bad config, options or output
-        print(f"fuzzypdc sweep: error: {exc}", file=sys.stderr)
-        return 2
-    except FuzzyPDCError as exc:
-        print(f"fuzzypdc sweep: failed: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print(
-            f"fuzzypdc sweep: interrupted; the finished points are in {args.out}; "
-            "run again with --resume to continue",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    summary = {"name": spec.name, "point": spec.point, **result.summary()}
-    if args.figures is not None:
         try:
+            result = run_sweep(
+                spec,
+                args.out,
+                scheduler=args.scheduler,
+                n_workers=args.workers,
+                resume=args.resume,
+                force=args.force,
+                retry_failed=args.retry_failed,
+                retries=args.retries,
+                max_points=args.max_points,
+                progress=not args.quiet,
+            )
+        except KeyboardInterrupt:  # SIGTERM too (`fuzzypdc.cli._signals.Terminated`)
+            print(
+                f"fuzzypdc sweep: the finished points are in {args.out}; run again with "
+                "--resume to continue",
+                file=sys.stderr,
+            )
+            raise
+        summary = {"name": spec.name, "point": spec.point, **result.summary()}
+        if args.figures is not None:
             summary["figures"] = [str(p) for p in _write_figures(result.records, args.figures)]
-        except InvalidInputError as exc:
-            print(f"fuzzypdc sweep: error: figures: {exc}", file=sys.stderr)
-            return 2
     if args.json:
         print(json.dumps(to_jsonable(summary), indent=2, allow_nan=False))
     else:
@@ -122,8 +119,8 @@ def run(args: argparse.Namespace) -> int:
             f"{summary['n_remaining']} left; {result.n_run} run in {result.elapsed:.1f} s "
             f"({result.points_per_second:.1f} points/s) -> {result.out_path}"
         )
-        for error_type, count in summary["errors"].items():
-            print(f"  {count} x {error_type}", file=sys.stderr)
+        for error_type, n in summary["errors"].items():
+            print(f"  {n} x {error_type}", file=sys.stderr)
         if args.figures is not None:
             figures = summary["figures"]
             print(
@@ -132,6 +129,35 @@ def run(args: argparse.Namespace) -> int:
                 else f"figures: none fit these records (nothing written to {args.figures})"
             )
     return 0
+
+
+def _check_paths(args) -> None:
+    """Refuse a bad --config, --out or --figures before any point runs."""
+    from fuzzypdc.io import check_input_file, check_output_path
+
+    if args.retry_failed and not args.resume:
+        raise InvalidInputError(
+            "--retry-failed without --resume: it reruns the failed points of an existing "
+            "sweep; add --resume"
+        )
+    check_input_file(args.config, option="--config", expected="a sweep configuration (TOML)")
+    check_output_path(
+        args.out,
+        option="--out",
+        kind="file",
+        force=args.force,
+        keep=args.resume,
+        protect=[args.config],
+    )
+    if args.figures is not None:
+        check_output_path(
+            args.figures,
+            option="--figures",
+            kind="folder",
+            force=args.force,
+            keep=args.resume,
+            protect=[args.config, args.out],
+        )
 
 
 def _write_figures(records, directory) -> list:
