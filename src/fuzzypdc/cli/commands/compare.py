@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from fuzzypdc.cli._boundary import guarded
 from fuzzypdc.cli._types import count, names
 from fuzzypdc.errors import InvalidInputError
 
@@ -111,6 +112,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return parser
 
 
+@guarded("compare")
 def run(args: argparse.Namespace) -> int:
     """Run the comparison; write files to ``--out``; print a table or JSON."""
     from fuzzypdc.io import check_output_path, report_dir, stdout_to_stderr, to_jsonable

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from fuzzypdc.cli._boundary import guarded
 from fuzzypdc.cli._types import real
 from fuzzypdc.errors import InvalidInputError
 
@@ -42,6 +43,7 @@ def add_parser(subparsers):
     return p
 
 
+@guarded("design")
 def run(args) -> int:
     from fuzzypdc.io import check_input_file, stdout_to_stderr
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fuzzypdc.cli._boundary import guarded
+
 __all__ = ["add_parser", "run"]
 
 
@@ -13,6 +15,7 @@ def add_parser(subparsers):
     return p
 
 
+@guarded("init")
 def run(args) -> int:
     from fuzzypdc.io import atomic_write_text, check_output_path
     from fuzzypdc.study.config import EXAMPLE_CONFIG

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from fuzzypdc.cli._boundary import guarded
+
 __all__ = ["add_parser", "run"]
 
 
@@ -25,6 +27,7 @@ def add_parser(subparsers):
     return p
 
 
+@guarded("reference")
 def run(args) -> int:
     from fuzzypdc.io import check_input_file, stdout_to_stderr, to_jsonable
 

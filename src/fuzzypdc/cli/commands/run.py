@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from fuzzypdc.cli._boundary import guarded
+
 __all__ = ["add_parser", "run"]
 
 
@@ -28,6 +30,7 @@ def add_parser(subparsers):
     return p
 
 
+@guarded("run")
 def run(args) -> int:
     from fuzzypdc.io import check_input_file, check_output_path, stdout_to_stderr, to_jsonable
 

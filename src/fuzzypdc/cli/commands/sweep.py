@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from fuzzypdc.cli._boundary import guarded
 from fuzzypdc.cli._signals import EXIT_INTERRUPTED
 from fuzzypdc.cli._types import count
 from fuzzypdc.errors import InvalidInputError
@@ -77,6 +78,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return parser
 
 
+@guarded("sweep")
 def run(args: argparse.Namespace) -> int:
     """Run the sweep described by ``args``; return the exit code."""
     from fuzzypdc.io import stdout_to_stderr, to_jsonable
