@@ -160,6 +160,7 @@ def check_output_path(
     kind: str = "file",
     force: bool = False,
     keep: bool = False,
+    keep_option: str | None = None,
     protect=(),
 ) -> Path:
     """Refuse at once an output path that the command could not write, or should not.
@@ -178,6 +179,8 @@ def check_output_path(
         The user asked to replace an existing output.
     keep : bool, keyword-only
         An existing output is continued, not replaced (``sweep --resume``): it may exist.
+    keep_option : str, optional, keyword-only
+        The option that sets ``keep`` (``"--resume"``), suggested when the output exists.
     protect : iterable of path-like, keyword-only
         Paths the output must neither be nor contain (the configuration file); the current
         directory is always protected.
@@ -223,8 +226,10 @@ def check_output_path(
             )
         empty_folder = kind == "folder" and not any(out.iterdir())
         if not (force or keep or empty_folder):
+            resume = f"{keep_option} to continue it, " if keep_option else ""
             raise InvalidInputError(
-                f"{option}: {out} exists; pass --force to replace it or choose another {option}"
+                f"{option}: {out} exists; pass {resume}--force to replace it, or choose another "
+                f"{option}"
             )
         if not os.access(out, os.W_OK):
             raise InvalidInputError(f"{option}: {out} exists and is not writable")

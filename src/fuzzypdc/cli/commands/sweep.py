@@ -149,6 +149,7 @@ def _check_paths(args) -> None:
         kind="file",
         force=args.force,
         keep=args.resume,
+        keep_option="--resume",
         protect=[args.config],
     )
     if args.figures is not None:
