@@ -37,15 +37,19 @@ def guarded(command: str):
             try:
                 return func(args)
             except (FuzzyPDCError, KeyboardInterrupt) as exc:
-                return report(f"fuzzypdc {command}", exc)
+                return report(f"fuzzypdc {command}", exc, config=getattr(args, "config", None))
 
         return wrapper
 
     return decorate
 
 
-def report(command: str, exc: BaseException) -> int:
-    """Print the message of ``exc`` (no traceback unless asked for) and return the exit code."""
+def report(command: str, exc: BaseException, *, config=None) -> int:
+    """Print the message of ``exc`` (no traceback unless asked for) and return the exit code.
+
+    A bad-input message that names neither an option nor the configuration file ``config`` (it
+    came from a value read from that file) is prefixed with the file's name.
+    """
     from fuzzypdc.errors import FuzzyPDCError, InvalidInputError
 
     if isinstance(exc, SystemExit):  # argparse (exit 2 after its usage line), --help, --version
@@ -58,7 +62,10 @@ def report(command: str, exc: BaseException) -> int:
         _say(f"{command}: interrupted (Ctrl-C); temporary files were removed")
         return EXIT_INTERRUPTED
     if isinstance(exc, InvalidInputError):
-        code, text = EXIT_BAD_INPUT, f"{command}: error: {exc}"
+        message = str(exc)
+        if config is not None and not message.startswith("-") and str(config) not in message:
+            message = f"{config}: {message}"
+        code, text = EXIT_BAD_INPUT, f"{command}: error: {message}"
     elif isinstance(exc, FuzzyPDCError):
         code, text = EXIT_FAILED, f"{command}: failed: {exc}"
     elif isinstance(exc, MemoryError):
