@@ -70,21 +70,21 @@ def main(argv=None) -> int:
         during interpreter shutdown exits at once with 130/143).
     """
     command = "fuzzypdc"
-    try:
-        with handle_signals():
-            try:
-                parser = _parser()
-                args = parser.parse_args(argv)
-                if args.command is None:
-                    parser.print_help(sys.stderr)
-                    return EXIT_BAD_INPUT
-                command = f"fuzzypdc {args.command}"
-                return int(args.run(args) or 0)
-            except BaseException as exc:  # noqa: BLE001 - the one boundary
-                return report(command, exc)
-    finally:
-        if argv is None:
-            exit_quietly_on_signals()
+    program = argv is None
+    with handle_signals(restore=not program):
+        try:
+            parser = _parser()
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_help(sys.stderr)
+                return EXIT_BAD_INPUT
+            command = f"fuzzypdc {args.command}"
+            return int(args.run(args) or 0)
+        except BaseException as exc:  # noqa: BLE001 - the one boundary
+            return report(command, exc)
+        finally:
+            if program:  # from here on, a signal ends the process at once and quietly
+                exit_quietly_on_signals()
 
 
 if __name__ == "__main__":  # pragma: no cover

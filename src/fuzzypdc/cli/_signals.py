@@ -30,11 +30,13 @@ def _raise_terminated(signum, frame):
 
 
 @contextmanager
-def handle_signals():
+def handle_signals(*, restore: bool = True):
     """SIGTERM raises `Terminated` and SIGINT raises `KeyboardInterrupt` while the block runs.
 
     A SIGINT that the parent process ignores (a job started with ``nohup`` or ``&`` in a
-    non-interactive shell) stays ignored.  Outside the main thread nothing is changed.
+    non-interactive shell) stays ignored.  Outside the main thread nothing is changed.  The
+    previous handlers come back after the block if ``restore`` (a caller's process); the
+    console script keeps the ones it set last.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -46,7 +48,7 @@ def handle_signals():
     try:
         yield
     finally:
-        for s, handler in previous.items():
+        for s, handler in previous.items() if restore else ():
             signal.signal(s, handler if handler is not None else signal.SIG_DFL)
 
 
