@@ -8,6 +8,7 @@ point it reports itself (a marker file written from a gate it then waits at), ne
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import signal
@@ -19,6 +20,10 @@ from pathlib import Path
 
 import pytest
 
+from fuzzypdc.cli import main
+from fuzzypdc.cli._boundary import guarded
+from fuzzypdc.cli._signals import Terminated
+from fuzzypdc.errors import ConfigError, InfeasibleLMIError
 from fuzzypdc.io import check_input_file, check_output_path, stdout_to_stderr
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -562,3 +567,39 @@ def test_check_input_file_names_the_option_and_the_offset(tmp_path):
     good = tmp_path / "g.toml"
     good.write_text("x = 1\n")
     assert check_input_file(good) == good
+
+
+@pytest.mark.parametrize(
+    ("exc", "code"),
+    [
+        (ConfigError("[robot] wheel_radius = -1: expected > 0"), 2),
+        (InfeasibleLMIError("no P"), 1),
+        (KeyboardInterrupt(), 130),
+        (Terminated(), 143),
+    ],
+)
+def test_a_guarded_command_returns_the_exit_code_of_an_expected_error(exc, code, capsys):
+    def run(args):
+        raise exc
+
+    args = argparse.Namespace(config="my.toml")
+    assert guarded("demo")(run)(args) == code
+    err = capsys.readouterr().err
+    assert err.startswith("fuzzypdc demo: ")
+    if code == 2:  # a value from the file: the file is named
+        assert "my.toml: [robot] wheel_radius" in err
+
+
+def test_a_guarded_command_lets_a_bug_reach_the_caller():
+    def run(args):
+        raise ZeroDivisionError("bug")
+
+    with pytest.raises(ZeroDivisionError):
+        guarded("demo")(run)(argparse.Namespace())
+
+
+def test_main_in_process_restores_the_signal_handlers(capsys):
+    before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+    assert main(["design", "--decay-rate", "1", "--objective", "max-decay"]) == 2
+    assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
+    assert "--decay-rate" in capsys.readouterr().err
