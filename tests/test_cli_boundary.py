@@ -603,3 +603,22 @@ def test_main_in_process_restores_the_signal_handlers(capsys):
     assert main(["design", "--decay-rate", "1", "--objective", "max-decay"]) == 2
     assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
     assert "--decay-rate" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(IS_ROOT, reason="root reads any file")
+def test_an_unreadable_config_is_bad_input(files):
+    cfg = files / "secret.toml"
+    cfg.write_text("")
+    cfg.chmod(0)
+    done = _fuzzypdc(["reference", "--config", str(cfg)], cwd=files / "work")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "secret.toml" in done.stderr and "cannot read" in done.stderr
+
+
+def test_figures_may_go_into_the_folder_of_the_sweep_output(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "figs").mkdir()
+    # files are only added to a figures folder: holding the output or being "." is no danger
+    check_output_path("figs", option="--figures", kind="folder", force=True, replaces=False)
+    with pytest.raises(ValueError, match="current directory"):
+        check_output_path(".", option="--out", kind="folder", force=True)

@@ -162,6 +162,7 @@ def check_output_path(
     keep: bool = False,
     keep_option: str | None = None,
     protect=(),
+    replaces: bool = True,
 ) -> Path:
     """Refuse at once an output path that the command could not write, or should not.
 
@@ -184,6 +185,9 @@ def check_output_path(
     protect : iterable of path-like, keyword-only
         Paths the output must neither be nor contain (the configuration file); the current
         directory is always protected.
+    replaces : bool, keyword-only
+        The command replaces the output as a whole (a report folder, a file); False for a folder
+        that files are only added to (``sweep --figures``), which may then hold anything.
 
     Returns
     -------
@@ -204,7 +208,8 @@ def check_output_path(
     out = Path(path)
     what = "file" if kind == "file" else "folder"
     resolved = out.resolve()
-    for other in (Path.cwd(), *(Path(p) for p in protect if p is not None)):
+    protected = (Path.cwd(), *(Path(p) for p in protect if p is not None)) if replaces else ()
+    for other in protected:
         other = other.resolve()
         if resolved == other or resolved in other.parents:
             name = "the current directory" if other == Path.cwd().resolve() else str(other)

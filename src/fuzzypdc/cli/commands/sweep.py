@@ -159,7 +159,7 @@ def _check_paths(args) -> None:
             kind="folder",
             force=args.force,
             keep=args.resume,
-            protect=[args.config, args.out],
+            replaces=False,
         )
 
 
