@@ -622,3 +622,14 @@ def test_figures_may_go_into_the_folder_of_the_sweep_output(tmp_path, monkeypatc
     check_output_path("figs", option="--figures", kind="folder", force=True, replaces=False)
     with pytest.raises(ValueError, match="current directory"):
         check_output_path(".", option="--out", kind="folder", force=True)
+
+
+def test_a_guarded_interrupt_outside_main_leaves_the_callers_handlers(capsys):
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+
+    def run(args):
+        raise KeyboardInterrupt
+
+    assert guarded("demo")(run)(argparse.Namespace()) == 130
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+    assert "interrupted" in capsys.readouterr().err

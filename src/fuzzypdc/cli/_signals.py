@@ -21,6 +21,11 @@ EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
 
 
+#: Depth of `handle_signals` blocks: `ignore_signals` acts only inside one (the command's own
+#: handlers, restored after it), never on a caller's process that ran a command's ``run``.
+_depth = 0
+
+
 class Terminated(KeyboardInterrupt):
     """The process received SIGTERM (a `KeyboardInterrupt`, so Ctrl-C's cleanup runs)."""
 
@@ -41,20 +46,27 @@ def handle_signals(*, restore: bool = True):
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    global _depth
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     signal.signal(signal.SIGTERM, _raise_terminated)
     if previous[signal.SIGINT] is not signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)
+    _depth += 1
     try:
         yield
     finally:
+        _depth -= 1
         for s, handler in previous.items() if restore else ():
             signal.signal(s, handler if handler is not None else signal.SIG_DFL)
 
 
 def ignore_signals() -> None:
-    """Ignore further Ctrl-C and SIGTERM (while the message of the first one is printed)."""
-    if threading.current_thread() is threading.main_thread():
+    """Ignore further Ctrl-C and SIGTERM (while the message of the first one is printed).
+
+    Only inside `handle_signals`, which restores the handlers after it (or, for the console
+    script, hands over to `exit_quietly_on_signals`).
+    """
+    if _depth and threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
