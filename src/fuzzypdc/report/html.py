@@ -11,6 +11,7 @@ import base64
 import csv
 import html
 import io
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -61,15 +62,20 @@ body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:11
 margin:2em auto;
 padding:0 1em;color:#222;line-height:1.45}
 h1{font-size:1.7em}h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
-table{border-collapse:collapse;margin:1em 0;font-size:.86em}
+.table-wrap{overflow-x:auto;max-width:100%;margin:1em 0}
+table{border-collapse:collapse;font-size:.86em}
 th,td{border:1px solid #ccc;padding:.25em .55em;text-align:right}
 th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}
 caption{caption-side:top;text-align:left;font-weight:600;padding:.3em 0}
 figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:.9em;color:#555}
-.verdict{background:#fff8e1;border-left:4px solid #f0b400;padding:.5em .8em}
+.u{white-space:nowrap}.verdict{background:#fff8e1;border-left:4px solid #f0b400;padding:.5em .8em}
 nav ul{columns:2}code{background:#f5f5f5;padding:0 .2em}
 """
+
+
+#: A unit in brackets at the end of a header, e.g. ``[m^2 s]``.
+_UNIT = re.compile(r"\[[^\[\]]*\]$")
 
 
 def _cell(value) -> str:
@@ -84,15 +90,21 @@ def _cell(value) -> str:
     return html.escape(str(value))
 
 
+def _header_html(text) -> str:
+    """A header cell's text, its ``[unit]`` kept on one line when the header wraps."""
+    return _UNIT.sub(r'<span class="u">\g<0></span>', html.escape(str(text)))
+
+
 def _table_html(table: Table) -> str:
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in table.header)
+    head = "".join(f"<th>{_header_html(h)}</th>" for h in table.header)
     body = "".join(
         "<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in row) + "</tr>" for row in table.rows
     )
     link = f' <a href="{html.escape(table.csv_name)}.csv">(CSV)</a>' if table.csv_name else ""
+    # a wide table scrolls inside its own box instead of widening the page
     return (
-        f"<table><caption>{html.escape(table.caption)}{link}</caption>"
-        f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+        f'<div class="table-wrap"><table><caption>{html.escape(table.caption)}{link}</caption>'
+        f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
     )
 
 
@@ -163,6 +175,4 @@ def write_csv(table: Table, path) -> Path:
 
 
 def _strip_tags(text: str) -> str:
-    import re
-
     return html.unescape(re.sub(r"<[^>]+>", "", str(text)))

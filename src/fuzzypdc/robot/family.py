@@ -38,7 +38,14 @@ from types import MappingProxyType
 import numpy as np
 from scipy.optimize import minimize
 
-from fuzzypdc._validation import as_array, check_finite, check_positive, check_shape
+from fuzzypdc._validation import (
+    as_array,
+    check_count,
+    check_finite,
+    check_positive,
+    check_seed,
+    check_shape,
+)
 from fuzzypdc.errors import InvalidInputError, PathError
 from fuzzypdc.robot.paths import (
     BezierCurve,
@@ -167,13 +174,26 @@ class UncertaintySet:
         nominal = dict(NOMINAL)
         for name, value in dict(self.nominal).items():
             _check_name("nominal", name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise InvalidInputError(
+                    f"nominal[{name!r}]: expected a number [{PARAMETER_UNITS[name]}] but found "
+                    f"{value!r}"
+                )
+            if not math.isfinite(float(value)):
+                raise InvalidInputError(
+                    f"nominal[{name!r}]: expected a finite number [{PARAMETER_UNITS[name]}] but "
+                    f"found {value!r}"
+                )
             nominal[name] = float(value)
         clean = {}
         for name in PARAMETERS:
             if name not in self.intervals:
                 continue
             try:
-                lo, hi = (float(v) for v in self.intervals[name])
+                pair = tuple(self.intervals[name])
+                if any(isinstance(v, (bool, np.bool_, str)) for v in pair):
+                    raise TypeError("not numbers")
+                lo, hi = (float(v) for v in pair)
             except (TypeError, ValueError) as exc:
                 raise InvalidInputError(
                     f"intervals[{name!r}]: expected (low, high) numbers but found "
@@ -281,7 +301,7 @@ class UncertaintySet:
         numpy.ndarray, shape (n, 9)
         """
         n = _check_count("n", n)
-        rng = np.random.default_rng(seed)
+        rng = np.random.default_rng(check_seed("seed", seed))
         out = np.tile(self.nominal_vector(), (n, 1))
         u = rng.uniform(size=(n, len(self.names)))
         out[:, [_INDEX[k] for k in self.names]] = self.low + u * (self.high - self.low)
@@ -353,9 +373,7 @@ def _check_name(where: str, name) -> None:
 
 
 def _check_count(name: str, n) -> int:
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise InvalidInputError(f"{name}: expected an integer >= 1 but found {n!r}")
-    return int(n)
+    return check_count(name, n)
 
 
 #: The paper's uncertainty families (SPEC section 7), angles in radians.

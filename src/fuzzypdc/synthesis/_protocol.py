@@ -115,14 +115,14 @@ class Solver:
         key = None if D is None else tuple(D.tolist())
         As, Bs, cs = (A, B, c) if D is None else _scale(c, A, B, D)
         attempts: list[Attempt] = []
-        self._last_certificate = None
-        spent = [0.0]
+        last = {"certificate": None, "time": 0.0}
 
         def attempt(kind: str, solver: str, margin: float):
             ans = self._backend(kind, cs, key).solve(As, Bs, rate, margin, solver)
-            spent[0] += ans.solve_time
+            last["time"] += ans.solve_time
             if ans.outcome in POINT_RETURNED and ans.X is not None:
-                design = self._certify(c, A, B, ans, D, margin)
+                design, cert = self._certify(c, A, B, ans, D, margin)
+                last["certificate"] = cert if cert is not None else last["certificate"]
                 attempts.append(
                     Attempt(ans.solver, margin, ans.outcome, ans.native, design is not None)
                 )
@@ -143,10 +143,11 @@ class Solver:
         if design is None and fallback and o.fallback:
             design, _ = attempt("cvxpy", o.fallback, o.margin)
         if design is None:
-            design = self._undetermined(c, attempts, self._last_certificate)
-        return self._done(design, attempts, spent[0], t0, D)
+            design = self._undetermined(c, attempts, last["certificate"])
+        return self._done(design, attempts, last["time"], t0, D)
 
-    def _certify(self, c: Conditions, A, B, ans, D, margin) -> Design | None:
+    def _certify(self, c: Conditions, A, B, ans, D, margin):
+        """``(design or None, certificate or None)`` of a returned point, on the original model."""
         X, M, Y = ans.X, ans.M, ans.Y
         if D is not None:
             X = D[:, None] * X * D[None, :]
@@ -155,17 +156,14 @@ class Solver:
         try:
             P = np.linalg.inv(X)
         except np.linalg.LinAlgError:
-            self._last_certificate = None
-            return None
+            return None, None
         P = 0.5 * (P + P.T)
         if not np.all(np.isfinite(P)):
-            self._last_certificate = None
-            return None
+            return None, None
         F = M @ P
         cert = check(c, A, B, F, P, Y=Y)
-        self._last_certificate = cert
         if not cert.passed:
-            return None
+            return None, cert
         o = c.options
         how = f"{ans.solver}" + ("" if margin == o.margin else f" at margin {margin:g}")
         note = (
@@ -188,7 +186,7 @@ class Solver:
             cost_bound=cert.cost_bound,
             solver=ans.solver,
             problem=c,
-        )
+        ), cert
 
     def _infeasible(self, c: Conditions, attempts) -> Design:
         o = c.options
@@ -212,16 +210,7 @@ class Solver:
             + f"{attempts[-1].native}); try "
             + ", ".join(tries)
         )
-        return Design(
-            success=False,
-            status=INFEASIBLE,
-            message=msg,
-            conditions=c.name(),
-            options=o,
-            decay_rate=alpha,
-            solver=attempts[-1].solver,
-            problem=c,
-        )
+        return _failed(c, INFEASIBLE, msg, attempts, None)
 
     def _undetermined(self, c: Conditions, attempts, cert) -> Design:
         o = c.options
@@ -232,17 +221,7 @@ class Solver:
             f"conditions (tried {tried}){tail}; try a larger margin (now {o.margin:g}), "
             "an explicit scaling of the state, the other back end, or a smaller decay rate"
         )
-        return Design(
-            success=False,
-            status=UNDETERMINED,
-            message=msg,
-            conditions=c.name(),
-            options=o,
-            certificate=cert,
-            decay_rate=float(o.decay_rate or 0.0),
-            solver=attempts[-1].solver if attempts else None,
-            problem=c,
-        )
+        return _failed(c, UNDETERMINED, msg, attempts, cert)
 
     def _done(self, design: Design, attempts, solve_time, t0, D) -> Design:
         details = dict(design.details)
@@ -372,6 +351,21 @@ class Solver:
             total_time=time.perf_counter() - t0,
             details=details,
         )
+
+
+def _failed(c: Conditions, status: str, message: str, attempts, cert) -> Design:
+    """A design without gains: ``"infeasible"`` or ``"undetermined"``."""
+    return Design(
+        success=False,
+        status=status,
+        message=message,
+        conditions=c.name(),
+        options=c.options,
+        certificate=cert,
+        decay_rate=float(c.options.decay_rate or 0.0),
+        solver=attempts[-1].solver if attempts else None,
+        problem=c,
+    )
 
 
 def _same_structure(a, b) -> bool:
