@@ -106,11 +106,11 @@ CASES = {
     ),
     "run-out-unwritable": (["run", "--out", "/proc/fuzzypdc-r"], 2, ["--out", "not writable"]),
     "run-out-exists": (["run", "--out", "{tmp}/existing"], 2, ["--out", "existing", "--force"]),
-    "run-out-dot-force": (["run", "--out", ".", "--force"], 2, ["--out", "current directory"]),
+    "run-out-dot-force": (["run", "--out", ".", "--force"], 2, ["--out", "current folder"]),
     "run-out-parent-of-cwd": (
         ["run", "--out", "{tmp}", "--force"],
         2,
-        ["--out", "current directory"],
+        ["--out", "current folder"],
     ),
     "run-out-holds-config": (
         ["run", "--config", "{tmp}/cfgdir/study.toml", "--out", "{tmp}/cfgdir", "--force"],
@@ -620,7 +620,7 @@ def test_figures_may_go_into_the_folder_of_the_sweep_output(tmp_path, monkeypatc
     (tmp_path / "figs").mkdir()
     # files are only added to a figures folder: holding the output or being "." is no danger
     check_output_path("figs", option="--figures", kind="folder", force=True, replaces=False)
-    with pytest.raises(ValueError, match="current directory"):
+    with pytest.raises(ValueError, match="current folder"):
         check_output_path(".", option="--out", kind="folder", force=True)
 
 

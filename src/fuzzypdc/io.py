@@ -504,7 +504,7 @@ def check_output_path(
         The option that sets ``keep`` (``"--resume"``), suggested when the output exists.
     protect : iterable of path-like, keyword-only
         Paths the output must neither be nor contain (the configuration file); the current
-        directory is always protected.
+        folder is always protected.
     replaces : bool, keyword-only
         The command replaces the output as a whole (a report folder, a file); False for a folder
         that files are only added to (``sweep --figures``), which may then hold anything.
@@ -518,7 +518,7 @@ def check_output_path(
     ------
     InvalidInputError
         The path is empty; it exists (a file where a folder is meant or the other way round, or
-        without ``force``/``keep``); it is, or contains, the current directory or a protected
+        without ``force``/``keep``); it is, or contains, the current folder or a protected
         path; its parent is missing, is not a folder, or is not writable.
     """
     if kind not in ("file", "folder"):
@@ -532,7 +532,7 @@ def check_output_path(
     for other in protected:
         other = other.resolve()
         if resolved == other or resolved in other.parents:
-            name = "the current directory" if other == Path.cwd().resolve() else str(other)
+            name = "the current folder" if other == Path.cwd().resolve() else str(other)
             raise InvalidInputError(
                 f"{option}: {out} is or contains {name}; writing the {what} there would "
                 f"delete or overwrite what you have; choose a new {what} such as "

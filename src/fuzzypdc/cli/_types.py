@@ -12,10 +12,13 @@ import math
 __all__ = ["real", "count", "names"]
 
 
-def real(*, minimum: float | None = None, strict: bool = False, unit: str = ""):
-    """A finite float, at least ``minimum`` (greater than it if ``strict``)."""
+def real(*, minimum: float | None = None, strict: bool = False, unit: str = "", key: str = ""):
+    """A finite float, at least ``minimum`` (greater than it if ``strict``).
+
+    ``key`` names the configuration key that the option overrides, in the message.
+    """
     bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
-    suffix = f" {unit}" if unit else ""
+    suffix = (f" {unit}" if unit else "") + (f" (for {key})" if key else "")
 
     def parse(text: str) -> float:
         try:

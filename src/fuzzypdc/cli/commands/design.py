@@ -25,12 +25,12 @@ def add_parser(subparsers):
     p.add_argument("--conditions", choices=["tanaka-wang", "tuan"])
     p.add_argument(
         "--decay-rate",
-        type=real(minimum=0.0, unit="[1/s]"),
+        type=real(minimum=0.0, unit="[1/s]", key="[type1] decay_rate"),
         help="imposed decay rate of V [1/s], >= 0 (0: none); not with --objective max-decay",
     )
     p.add_argument(
         "--input-bound",
-        type=real(minimum=0.0, strict=True),
+        type=real(minimum=0.0, strict=True, key="[type1] input_bound"),
         help="bound on |u_B| over the certified ellipsoid through e0, > 0",
     )
     p.add_argument(

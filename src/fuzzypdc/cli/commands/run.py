@@ -22,7 +22,7 @@ def add_parser(subparsers):
         "--force",
         action="store_true",
         help="replace an existing report folder (only once the new one is complete); never "
-        "the current directory or a folder holding it or the configuration",
+        "the current folder or a folder holding it or the configuration",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print results.json to stdout")
