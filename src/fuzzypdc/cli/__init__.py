@@ -1,6 +1,7 @@
 """The CLI layer: the ``fuzzypdc`` command parses, calls the library, writes files, and maps
 errors to exit codes.  One module per subcommand in `fuzzypdc.cli.commands` (``run``,
-``reference``, ``design``, ``compare``, ``sweep``, ``export``, ``init``), each with ``add_parser`` and ``run``.
+``reference``, ``design``, ``compare``, ``sweep``, ``export``, ``init``), each with
+``add_parser`` and ``run``.
 
 Building the parser (``fuzzypdc --help``) loads neither cvxpy, numba nor matplotlib: every
 command imports the study, and through it the solvers and the figures, inside its ``run``.

@@ -22,24 +22,22 @@ def add_parser(subparsers):
         "header and source built from that card (--format c). Loading a card re-runs its "
         "certificate.",
     )
-    p.add_argument("--format", choices=["card", "c"], default="card", help="what to write [card]")
+    p.add_argument("--format", choices=["card", "c"], default="card", help="what to write")
     p.add_argument("--config", help="study configuration (TOML)")
     p.add_argument(
         "--design",
         choices=DESIGNS,
         default="type1",
-        help="which design of the study [type1] (type1-certified: its level set contains e0 "
+        help="which design of the study (type1-certified: its level set contains e0 "
         "and lies in the box; type2: the interval type-2 design on the [type2] path family)",
     )
     p.add_argument(
         "--precision",
         choices=["double", "float"],
         default="double",
-        help="C floating type (--format c) [double]",
+        help="C floating type (--format c)",
     )
-    p.add_argument(
-        "--prefix", default="fuzzypdc", help="C file and symbol prefix (--format c) [fuzzypdc]"
-    )
+    p.add_argument("--prefix", default="fuzzypdc", help="C file and symbol prefix (--format c)")
     p.add_argument(
         "--out",
         required=True,
