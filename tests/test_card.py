@@ -260,3 +260,45 @@ def test_cli_export_c_without_the_generator_says_so(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "fuzzypdc.deploy.codegen" in err and "--format card" in err
     assert not (tmp_path / "c").exists()
+
+
+def test_edited_it2_rho_is_refused(it2):
+    _, card, _ = it2
+
+    def edit(doc):
+        doc["gains"]["rho"] = [1.0] * 16  # claims perfect matching, which the footprint denies
+
+    with pytest.raises(CertificationError, match="refused"):
+        card_from_dict(_tampered(card, edit))
+
+
+def test_cli_export_c_hands_the_card_controller_to_the_generator(tmp_path, capsys, monkeypatch):
+    """The wiring of ``--format c`` with a stand-in `generate_c` (the real one: test_codegen)."""
+    import types
+
+    from fuzzypdc.robot.controllers.pdc import PDCController
+
+    calls = []
+
+    def generate_c(controller, *, precision="double", prefix="fuzzypdc", source=None):
+        calls.append((controller, precision, prefix, source))
+        return {f"{prefix}.h": f"/* {source} */\n", f"{prefix}.c": f"/* {precision} */\n"}
+
+    stub = types.ModuleType("fuzzypdc.deploy.codegen")
+    stub.generate_c = generate_c
+    monkeypatch.setitem(sys.modules, "fuzzypdc.deploy.codegen", stub)
+    out = tmp_path / "c"
+    argv = ["export", "--format", "c", "--precision", "float", "--prefix", "ctl", "--out", str(out)]
+    assert main(argv) == 0
+    ((controller, precision, prefix, source),) = calls
+    assert isinstance(controller, PDCController) and controller.F.shape == (16, 2, 3)
+    assert (precision, prefix) == ("float", "ctl")
+    assert "sha256" in source and "'type1'" in source
+    assert (out / "ctl.h").read_text() == f"/* {source} */\n"
+    assert (out / "ctl.c").read_text() == "/* float */\n"
+    capsys.readouterr()
+    # the C files are not replaced without --force; a prefix that is no C identifier is refused
+    assert main(argv) == 2
+    assert "--force" in capsys.readouterr().err
+    assert main(["export", "--format", "c", "--prefix", "1x", "--out", str(tmp_path / "d")]) == 2
+    assert "--prefix" in capsys.readouterr().err
