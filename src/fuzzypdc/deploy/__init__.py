@@ -1,0 +1,1 @@
+"""Deploying a certified controller: controller cards, generated C (issue 17)."""
