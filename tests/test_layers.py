@@ -5,6 +5,7 @@ Layers, lowest first (DESIGN.md, "the way the data flows")::
     base      fuzzypdc (the package's __init__), fuzzypdc.errors, fuzzypdc._validation, fuzzypdc.io
     generic   fuzzypdc.ts, fuzzypdc.synthesis, fuzzypdc.pdc
     robot     fuzzypdc.robot
+    deploy    fuzzypdc.deploy
     study     fuzzypdc.study
     report    fuzzypdc.report
     cli       fuzzypdc.cli
@@ -28,7 +29,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "fuzzypdc"
 
-LAYERS = ("base", "generic", "robot", "study", "report", "cli")
+LAYERS = ("base", "generic", "robot", "deploy", "study", "report", "cli")
 #: First component after ``fuzzypdc.`` -> layer; the package's own ``__init__`` is base.
 LAYER_OF = {
     "errors": "base",
@@ -38,6 +39,7 @@ LAYER_OF = {
     "synthesis": "generic",
     "pdc": "generic",
     "robot": "robot",
+    "deploy": "deploy",
     "study": "study",
     "report": "report",
     "cli": "cli",

@@ -162,7 +162,8 @@ def generate_c(
     ]
     if kind == "it2":
         body += [
-            "/* footprints: upper grade of the high set on [a_min, b_min], lower on [a_max, b_max] */",
+            "/* footprints: upper grade of the high set on [a_min, b_min], lower on */",
+            "/* [a_max, b_max] */",
             g.array("A_MIN", a0),
             g.array("UPPER_WIDTH", b0 - a0),
             g.array("A_MAX", a1),
@@ -178,7 +179,7 @@ def generate_c(
         ]
     body += [
         "/* rule gains F_i, row-major (2 x 3) per rule: u_B = -sum_i k_i F_i e */",
-        f"static const real_t F[16][6] = {{",
+        "static const real_t F[16][6] = {",
     ]
     for i, row in enumerate(F):
         sep = "," if i < 15 else ""
