@@ -13,6 +13,9 @@ Groups:
   checked equal to 1e-9.
 - ``type2``: IT2 PDC evaluation against pyit2fls IT2TSK with BMM type reduction, outputs checked
   equal to 1e-9.
+- ``deploy``: the generated C of `fuzzypdc.deploy.codegen` (type-1 and IT2, double and float),
+  compiled with the system compiler, per control step over a batch (one ctypes call), checked
+  against the Python command first, beside ``PDCController.command`` of one state.
 - ``simulation``: the fused RK4 kernel against the numpy path and a pure-Python loop.
 - ``sweep``: designs per second over a grid of error boxes.
 
@@ -991,6 +994,105 @@ def bench_sweep(tab, cfg, reference):
 
 
 # ---------------------------------------------------------------------------------------------
+# group: deploy
+
+
+def compile_c(files, name, precision):
+    """Compile ``generate_c`` output into a shared library; the batch entry through ctypes.
+
+    Returns ``run(e, v_R, omega_R) -> (u, flags)`` or None without a C compiler.
+    """
+    import ctypes
+    import shutil
+    import tempfile
+
+    cc = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if cc is None:
+        return None
+    tmp = tempfile.mkdtemp(prefix="fuzzypdc-deploy-")
+    for fname, text in files.items():
+        with open(os.path.join(tmp, fname), "w") as fh:
+            fh.write(text)
+    lib = os.path.join(tmp, f"lib{name}.so")
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-shared", "-fPIC"]
+    subprocess.run([cc, *flags, "-o", lib, os.path.join(tmp, f"{name}.c"), "-lm"], check=True)
+    dll = ctypes.CDLL(lib)
+    ctype = ctypes.c_double if precision == "double" else ctypes.c_float
+    dtype = np.float64 if precision == "double" else np.float32
+    ptr = ctypes.POINTER(ctype)
+    batch = getattr(dll, f"{name}_command_batch")
+    batch.argtypes = [ctypes.c_long, ptr, ptr, ptr, ptr, ctypes.POINTER(ctypes.c_int)]
+    batch.restype = ctypes.c_long
+
+    def prepare(e, v_R, omega_R):
+        e, v, w = (np.ascontiguousarray(x, dtype=dtype) for x in (e, v_R, omega_R))
+        u = np.empty((len(e), 2), dtype=dtype)
+        fl = np.empty(len(e), dtype=np.intc)
+        args = (len(e), *(a.ctypes.data_as(ptr) for a in (e, v, w, u)))
+        args += (fl.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),)
+        keep = (e, v, w)
+
+        def call():
+            batch(*args)
+            return keep
+
+        return call, u, fl
+
+    return prepare
+
+
+def bench_deploy(tab, cfg, pdc, model):
+    """Compiled C of `fuzzypdc.deploy.codegen` per control step, beside the Python one state."""
+    from fuzzypdc.deploy.codegen import generate_c
+
+    group = "deploy"
+    F = np.asarray(pdc.F)
+    _, it2 = it2_problem(model, F)
+    rng = np.random.default_rng(5)
+    e, v_R, omega_R = states_in_box(model, cfg.n_states, rng)
+    ref = SimpleNamespace(v_R=v_R, omega_R=omega_R)
+    us = dict(unit="us", scale=1e6)
+    ns = dict(unit="ns/state", scale=1e9 / len(e))
+    # the Python one-state figure: PDCController.command of e (3,), scalar reference speeds
+    e0 = e[0].copy()
+    ref0 = SimpleNamespace(v_R=float(v_R[0]), omega_R=float(omega_R[0]))
+    pdc.command(0.0, e0, ref0, None)  # compile the kernel (numba) outside the timing
+    st_py = measure(
+        lambda: pdc.command(0.0, e0, ref0, None), repeats=cfg.rep, number=cfg.number_fast
+    )
+    tab.add(group, "one state, PDCController.command (Python)", st_py, **us)
+    for label, ctrl in (("type-1", pdc), ("IT2", it2)):
+        for precision in ("double", "float"):
+            name = f"bench_{'t1' if ctrl is pdc else 'it2'}_{precision}"
+            prepare = compile_c(generate_c(ctrl, precision=precision, prefix=name), name, precision)
+            if prepare is None:
+                tab.note("no C compiler (cc, gcc, clang): the deploy group's C rows skipped")
+                return
+            call, u, _ = prepare(e, v_R, omega_R)
+            call()
+            want = ctrl.command(0.0, e, ref, None)
+            err = np.abs(u - want).max() / max(1.0, np.abs(want).max())
+            tol = 1e-12 if precision == "double" else 1e-5
+            if not err <= tol:
+                raise SystemExit(
+                    f"generated C ({label}, {precision}): differs from the Python command by "
+                    f"{err:.3g} relative (> {tol})"
+                )
+            st = measure(call, repeats=cfg.rep)
+            tab.add(
+                group,
+                f"{label} control step, 16 rules, generated C {precision} "
+                f"(batch of {len(e)} through ctypes)",
+                st,
+                baseline="PDCController.command, one state" if label == "type-1" else None,
+                base_stats=_per(st_py, len(e)) if label == "type-1" else None,
+                target=lambda v, r: v <= 1000,
+                target_text="<= 1 us",
+                **ns,
+            )
+
+
+# ---------------------------------------------------------------------------------------------
 # groups and machine
 
 
@@ -1002,7 +1104,7 @@ def _hook(name, what):
 
 
 #: Benchmark groups in run order.
-GROUPS = ("synthesis", "type1", "type2", "simulation", "sweep")
+GROUPS = ("synthesis", "type1", "type2", "deploy", "simulation", "sweep")
 
 
 def machine():
@@ -1093,6 +1195,7 @@ def main(argv=None):
         "synthesis": lambda t, c: bench_synthesis(t, c, reference, model),
         "type1": lambda t, c: bench_type1(t, c, pdc),
         "type2": lambda t, c: bench_type2(t, c, model, np.asarray(pdc.F)),
+        "deploy": lambda t, c: bench_deploy(t, c, pdc, model),
         "simulation": lambda t, c: bench_simulation(t, c, reference),
         "sweep": lambda t, c: bench_sweep(t, c, reference),
     }
