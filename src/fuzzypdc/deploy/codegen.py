@@ -20,7 +20,9 @@ for ``precision="float"``), and compiles with ``cc -std=c99 -Wall -Wextra -Werro
 Constants are written with 17 significant digits, so the double build holds the Python values to
 the last bit; ``sinc`` is numpy's (``sin(x) / x`` at ``x = pi (a / pi)``, 1 at 0), as
 `fuzzypdc.robot.kinematics.sinc` computes it.  Checked against the Python controllers on 100,000
-random states in ``tests/test_codegen.py``.
+random states in ``tests/test_codegen.py`` (the double build agrees to 1e-12, the type-1 one to
+the last bit on x86-64); compile without ``-ffast-math``, which reorders the sums and may fold
+``pi (a / pi)`` into ``a``.
 """
 
 from __future__ import annotations
