@@ -87,6 +87,11 @@ def build(controller, tmp_path, precision, name):
     files = generate_c(controller, precision=precision, prefix=name, source=f"test {name}")
     for fname, text in files.items():
         (tmp_path / fname).write_text(text)
+    return files, compile_and_load(tmp_path, precision, name)
+
+
+def compile_and_load(tmp_path, precision, name):
+    """Compile ``<name>.c`` in ``tmp_path`` as a shared library; its batch entry as a function."""
     lib = tmp_path / f"lib{name}.so"
     cmd = [CC, *CFLAGS, "-o", str(lib), str(tmp_path / f"{name}.c"), "-lm"]
     run = subprocess.run(cmd, capture_output=True, text=True)
@@ -115,7 +120,7 @@ def build(controller, tmp_path, precision, name):
         )
         return u.astype(float), flags.astype(bool), int(n_in)
 
-    return files, run_batch
+    return run_batch
 
 
 def python_command(controller, e, v_R, omega_R):
@@ -241,3 +246,27 @@ def test_bad_arguments_are_refused(designs):
     other = PDCController(ctrl.model, ctrl.F, premises=SelectedPremises((0, 1, 2, 3)))
     with pytest.raises(InvalidInputError, match="robot's premises"):
         generate_c(other)
+
+
+@needs_cc
+def test_cli_export_c_from_a_card_compiles_and_matches_the_card_runtime(tmp_path, capsys):
+    """End to end: `fuzzypdc export --format card`, then `--format c` of the same design; the
+    compiled code gives the card runtime's commands (and flags) on random states."""
+    from fuzzypdc.cli import main
+    from fuzzypdc.deploy.card import load_card
+    from fuzzypdc.deploy.runtime import CardController
+
+    card_path = tmp_path / "card.json"
+    assert main(["export", "--out", str(card_path)]) == 0
+    assert main(["export", "--format", "c", "--prefix", "robot", "--out", str(tmp_path / "c")]) == 0
+    capsys.readouterr()
+    card = load_card(card_path)
+    text = (tmp_path / "c" / "robot.h").read_text()
+    assert "type1" in text  # the header names the card it came from
+    controller = card.controller()
+    run_batch = compile_and_load(tmp_path / "c", "double", "robot")  # the files the CLI wrote
+    e, v_R, omega_R = random_states(controller, 2000, seed=17)
+    u_c, inside_c, _ = run_batch(e, v_R, omega_R)
+    u_rt, inside_rt = CardController(card).command(e, v_R, omega_R)
+    np.testing.assert_allclose(u_c, u_rt, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(inside_c, inside_rt)
