@@ -126,14 +126,21 @@ class Affine:
         if isinstance(C, Affine):
             raise TypeError("a product of two decision-variable expressions is not affine")
         C = np.asarray(C, dtype=float)
+        # (p, b, k) x (b, q) -> (p, q, k), as one matrix product over the moved axes
         return Affine(
-            self.const @ C, {k: np.einsum("pbk,bq->pqk", c, C) for k, c in self.terms.items()}
+            self.const @ C,
+            {k: (c.transpose(0, 2, 1) @ C).transpose(0, 2, 1) for k, c in self.terms.items()},
         )
 
     def __rmatmul__(self, C) -> Affine:
         C = np.asarray(C, dtype=float)
+        # (a, b) x (b, q, k) -> (a, q, k), as one matrix product on the flattened (q, k)
         return Affine(
-            C @ self.const, {k: np.einsum("ab,bqk->aqk", C, c) for k, c in self.terms.items()}
+            C @ self.const,
+            {
+                k: (C @ c.reshape(c.shape[0], -1)).reshape(C.shape[0], *c.shape[1:])
+                for k, c in self.terms.items()
+            },
         )
 
 

@@ -171,29 +171,36 @@ class ConicBackend:
         rows, cols, vals, b, cones = [], [], [], [], []
         row0 = 0
         fams = families(self.conditions, A, B, self.variables, float(alpha), bmat, imposed=True)
+        tri: dict = {}
+        grid: dict = {}  # (block size, variable size) -> row and column index of each entry
         for fam in fams:
             eps = margin if fam.tightened else 0.0
             for _, blk in fam.blocks:
                 k = blk.shape[0]
-                p, q = _triangle(k)
-                w = np.where(p == q, 1.0, np.sqrt(2.0))
+                if k not in tri:
+                    p, q = _triangle(k)
+                    tri[k] = (p, q, np.where(p == q, 1.0, np.sqrt(2.0)))
+                p, q, w = tri[k]
                 const = 0.5 * (blk.const + blk.const.T)
                 b.append((-eps * np.eye(k) - const)[p, q] * w)
                 for var, coef in blk.terms.items():
-                    c = 0.5 * (coef + coef.transpose(1, 0, 2))
-                    S = c[p, q, :] * w[:, None]  # (nt, size)
-                    ii, jj = np.nonzero(S)
-                    rows.append(row0 + ii)
-                    cols.append(lay.offset(var) + jj)
-                    vals.append(S[ii, jj])
+                    # svec of the symmetric part: (c[p, q] + c[q, p]) / 2, off-diagonals x sqrt 2
+                    S = (0.5 * w)[:, None] * (coef[p, q, :] + coef[q, p, :])  # (nt, size)
+                    if (k, S.shape[1]) not in grid:
+                        r_, c_ = np.divmod(np.arange(S.size), S.shape[1])
+                        grid[k, S.shape[1]] = (r_, c_)
+                    r_, c_ = grid[k, S.shape[1]]
+                    rows.append(row0 + r_)
+                    cols.append(lay.offset(var) + c_)
+                    vals.append(S.ravel())
                 cones.append(
                     clarabel.PSDTriangleConeT(k) if k > 1 else clarabel.NonnegativeConeT(1)
                 )
                 row0 += p.size
         nx = lay.size
-        Acon = sp.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(row0, nx)
-        )
+        vals_, rows_, cols_ = np.concatenate(vals), np.concatenate(rows), np.concatenate(cols)
+        keep = vals_ != 0.0  # the structural zeros of the dense pieces
+        Acon = sp.csc_matrix((vals_[keep], (rows_[keep], cols_[keep])), shape=(row0, nx))
         q = np.zeros(nx)
         if self._gamma_index is not None:
             q[lay.offset(self._gamma_index)] = 1.0
