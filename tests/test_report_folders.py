@@ -28,7 +28,7 @@ import pytest
 import fuzzypdc
 import fuzzypdc.report.study as report_study
 from fuzzypdc.errors import InvalidInputError
-from fuzzypdc.io import atomic_write_bytes, atomic_write_text, report_dir, write_json
+from fuzzypdc.io import REPORT_MARKER, atomic_write_bytes, atomic_write_text, report_dir, write_json
 from fuzzypdc.report.folder import ReportFolder
 from fuzzypdc.report.html import Table
 
@@ -67,7 +67,9 @@ def _snapshot(root: Path) -> dict:
 
 
 def _user_folder(path: Path) -> Path:
+    """A report folder the user already has (an earlier fuzzypdc run, with its marker)."""
     path.mkdir()
+    (path / REPORT_MARKER).write_text("written by fuzzypdc\n", encoding="utf-8")
     (path / "notes.txt").write_text("a user's notes", encoding="utf-8")
     (path / "sub").mkdir()
     (path / "sub" / "data.bin").write_bytes(bytes(range(256)))
@@ -80,7 +82,7 @@ def _write_report(tmp: Path, writer) -> None:
 
 
 def _assert_one_complete_report(out: Path) -> str:
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != REPORT_MARKER)
     assert names == [f"part{k}.txt" for k in range(N_FILES)]
     writers = {(out / n).read_text(encoding="utf-8") for n in names}
     assert len(writers) == 1, f"the report mixes writers: {writers}"
@@ -208,7 +210,7 @@ def test_concurrent_run_study_leaves_one_complete_report(tmp_path, monkeypatch):
     for t in threads:
         t.join(WAIT)
     assert outcome == {i: {"writer": i, "elapsed_seconds": 0.0} for i in range(N_WRITERS)}
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != REPORT_MARKER)
     assert names == ["report.html", "results.json", "summary.md", "writer.csv"]
     winner = (out / "writer.csv").read_text(encoding="utf-8").split()[1]
     assert f'"writer": {winner}' in (out / "results.json").read_text(encoding="utf-8")
@@ -338,7 +340,10 @@ def test_a_live_writers_temporary_is_never_removed(tmp_path):
     finally:
         code, err = _finish(proc, close_stdin=True)
     assert code == 0, err
-    assert sorted(p.name for p in out.iterdir()) == ["done.txt", "new.txt"]
+    assert sorted(p.name for p in out.iterdir() if p.name != REPORT_MARKER) == [
+        "done.txt",
+        "new.txt",
+    ]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
 
@@ -362,7 +367,10 @@ def test_an_old_folder_left_by_a_kill_is_removed_by_the_next_run(tmp_path):
     proc, _ = _start_writer("crash-in-cleanup", out)
     code, _ = _finish(proc, close_stdin=True)
     assert code == -signal.SIGKILL
-    assert sorted(p.name for p in out.iterdir()) == ["done.txt", "new.txt"]
+    assert sorted(p.name for p in out.iterdir() if p.name != REPORT_MARKER) == [
+        "done.txt",
+        "new.txt",
+    ]
     assert [n for n in _leftovers(tmp_path) if ".old-" in n], "the old folder should be left"
     with report_dir(out, force=True) as new:
         _write_report(new, "next")
@@ -453,7 +461,7 @@ def test_every_file_and_folder_of_a_report_follows_the_umask(tmp_path, monkeypat
 
     monkeypatch.setattr(report_study, "render_sections", render_sections)
     report_study.run_study({"writer": 0}, out, quiet=True)
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != REPORT_MARKER)
     assert names == ["line.png", "line.svg", "report.html", "results.json", "summary.md", "t.csv"]
     assert _mode(out) == 0o777 & ~umask
     for p in out.iterdir():
@@ -581,3 +589,24 @@ def test_the_cli_refuses_a_bad_out_before_the_study_with_a_message(
     assert main(["run", "--out", str(target), "--force", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and "--out" in err and expected in err
+
+
+def test_force_replaces_only_a_folder_fuzzypdc_wrote(tmp_path):
+    """--force on a folder with neither the marker nor a report's files: refused, untouched."""
+    out = tmp_path / "project"
+    out.mkdir()
+    (out / "src").mkdir()
+    (out / "src" / "main.py").write_text("print('my code')\n", encoding="utf-8")
+    before = _snapshot(out)
+    with pytest.raises(InvalidInputError, match="did not write"):
+        with report_dir(out, force=True) as tmp:
+            _write_report(tmp, 0)
+    assert _snapshot(out) == before
+    assert _leftovers(tmp_path) == []
+    # a folder fuzzypdc wrote carries the marker, and --force replaces it
+    with report_dir(tmp_path / "report") as tmp:
+        _write_report(tmp, 1)
+    assert (tmp_path / "report" / REPORT_MARKER).is_file()
+    with report_dir(tmp_path / "report", force=True) as tmp:
+        _write_report(tmp, 2)
+    assert _assert_one_complete_report(tmp_path / "report") == "writer 2\n"

@@ -18,6 +18,7 @@ import os
 import re
 import secrets
 import shutil
+import socket
 import time
 from collections.abc import Mapping
 from contextlib import contextmanager
@@ -239,6 +240,28 @@ def _owner_gone(folder: Path, pid: int) -> bool:
     return True
 
 
+_LOCK_LINE = re.compile(rb"\A(\d+ \S+ \S+\n?)?\Z")
+
+
+def lock_owner_line() -> bytes:
+    """What a fuzzypdc lock file holds: ``pid host start-time``."""
+    return f"{os.getpid()} {socket.gethostname()} {time.strftime('%Y-%m-%dT%H:%M:%S%z')}\n".encode()
+
+
+def check_lock_file(fd: int, path: Path, name: str) -> None:
+    """Refuse a lock path that holds something else than a fuzzypdc owner line.
+
+    A user's file that happens to be called like the lock is never truncated or deleted.
+    """
+    head = os.pread(fd, 4097, 0)
+    if not _LOCK_LINE.match(head):
+        raise InvalidInputError(
+            f"{name}: {path} exists and is not a fuzzypdc lock file; fuzzypdc keeps its lock "
+            "there while it writes, so move that file away (or choose another output) and run "
+            "again"
+        )
+
+
 @contextmanager
 def _swap_lock(final: Path, name: str):
     """Hold the lock file ``.NAME.lock`` beside ``final``; the file is gone once released.
@@ -279,6 +302,13 @@ def _swap_lock(final: Path, name: str):
             os.close(fd)
             raise
         if same:
+            try:
+                check_lock_file(fd, lock, name)
+            except BaseException:
+                os.close(fd)  # not ours: neither written to nor removed
+                raise
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, lock_owner_line(), 0)
             break
         os.close(fd)
     try:
@@ -349,6 +379,33 @@ def _check_target(final: Path, shown, *, force: bool, name: str) -> None:
                 f"{name}: the folder {shown} exists and is not empty; pass --force to replace "
                 f"it or choose another {name}"
             )
+    if force and final.is_dir() and not _is_report_folder(final):
+        raise InvalidInputError(
+            f"{name}: {shown} is a folder that fuzzypdc did not write (no {REPORT_MARKER} and "
+            f"no {' or '.join(_REPORT_FILES)}); --force replaces only fuzzypdc's own report "
+            f"folders; move it away or choose another {name}"
+        )
+
+
+#: Every report folder carries this file, so that ``--force`` replaces only folders it wrote.
+REPORT_MARKER = ".fuzzypdc-report"
+#: What folders written before the marker existed hold (a study report or a comparison).
+_REPORT_FILES = ("results.json", "comparison.json")
+
+
+def _is_report_folder(folder: Path) -> bool:
+    try:
+        if not any(folder.iterdir()):
+            return True
+    except OSError:
+        return False
+    return any((folder / f).is_file() for f in (REPORT_MARKER, *_REPORT_FILES))
+
+
+def _mark_report(folder: Path) -> None:
+    (folder / REPORT_MARKER).write_text(
+        "written by fuzzypdc; `--force` replaces this folder as a whole\n", encoding="utf-8"
+    )
 
 
 def _report_target(path, name: str) -> Path:
@@ -420,6 +477,7 @@ def report_dir(path, *, force: bool = False, name: str = "--out"):
             except OSError as exc:
                 raise _unwritable(name, final.parent, exc) from exc
             owner = _lock_owner(tmp)
+            _mark_report(tmp)
         yield tmp
         with _swap_lock(final, name):
             old = _swap(tmp, final, _temp_name(final, "old", token), path, force=force, name=name)
@@ -549,6 +607,11 @@ def check_output_path(
             raise InvalidInputError(
                 f"{option}: {out} exists and is not a folder; choose another {option}"
             )
+        if kind == "file" and not out.is_file():
+            raise InvalidInputError(
+                f"{option}: {out} exists and is not a regular file (a device, a pipe or a "
+                f"socket); fuzzypdc never replaces one; choose another {option}"
+            )
         empty_folder = kind == "folder" and not any(out.iterdir())
         if not (force or keep or empty_folder):
             resume = f"{keep_option} to continue it, " if keep_option else ""
@@ -622,6 +685,11 @@ def check_input_file(path, *, option: str = "--config", expected: str = "a TOML 
         raise ConfigError(f"{option}: no file {p}; expected {expected}")
     if p.is_dir():
         raise ConfigError(f"{option}: {p} is a folder; expected {expected}")
+    if not p.is_file():
+        raise ConfigError(
+            f"{option}: {p} is not a regular file (a pipe, a device or a socket); expected "
+            f"{expected}"
+        )
     try:
         data = p.read_bytes()
     except OSError as exc:

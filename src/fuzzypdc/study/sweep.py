@@ -72,7 +72,7 @@ from typing import Any
 import numpy as np
 
 from fuzzypdc.errors import ConfigError, InfeasibleLMIError, InvalidInputError
-from fuzzypdc.io import to_jsonable
+from fuzzypdc.io import check_lock_file, lock_owner_line, to_jsonable
 
 __all__ = [
     "SweepSpec",
@@ -1033,10 +1033,15 @@ class _OutputLock:
         except BaseException:
             self._remove_created_dirs()
             raise
+        try:
+            check_lock_file(fd, self.path, str(self.out_path))
+        except BaseException:
+            os.close(fd)  # a user's file of that name: neither truncated nor removed
+            self._remove_created_dirs()
+            raise
         self._fd = fd
-        owner = f"{os.getpid()} {socket.gethostname()} {time.strftime('%Y-%m-%dT%H:%M:%S%z')}\n"
         os.ftruncate(fd, 0)
-        os.pwrite(fd, owner.encode(), 0)
+        os.pwrite(fd, lock_owner_line(), 0)
         return self
 
     def __exit__(self, *exc_info) -> None:
