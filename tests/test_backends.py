@@ -217,3 +217,44 @@ def test_wrong_shapes_and_options_refused():
         SynthesisProblem(16, 3, 2, backend="mosek")
     with pytest.raises(InvalidInputError, match="unknown option"):
         SynthesisProblem(16, 3, 2, colour="red")
+
+
+def test_cost_blocks_keep_their_size_when_a_matching_bound_is_zero():
+    """Membership-dependent cost with rho_j = 0 for some j: every block of a family has the
+    same size (a zero weight keeps its Schur column), so the certificate can stack them."""
+    model = random_model(r=2, n=2, m=1, seed=1)
+    o = SynthesisOptions.create(2, 2, 1, objective="guaranteed-cost", e0=[1.0, 0.0])
+    cond = Conditions(o, matching="membership-dependent", rho=np.array([0.0, 0.9]))
+    rng = np.random.default_rng(0)
+    X = np.eye(2)
+    v = Variables(X, list(rng.normal(size=(2, 1, 2))), list(-np.eye(2)[None].repeat(2, 0)))
+    for fam in families(cond, model.A, model.B, v, 0.0, np.block):
+        assert len({np.shape(blk) for _, blk in fam.blocks}) == 1, fam.name
+
+
+def test_a_non_strict_block_may_not_be_positive_at_all():
+    from fuzzypdc.synthesis.certificate import _check_family
+    from fuzzypdc.synthesis.conditions import Family
+
+    L = np.eye(1)
+    tiny = np.array([[1e-14]])
+    assert not _check_family(Family("pairs", False, [((0, 1), tiny)], layout=""), 1e-9, L).passed
+    assert _check_family(Family("pairs", False, [((0, 1), -tiny)], layout=""), 1e-9, L).passed
+    # a strict block needs its margin relative to its own norm: a 2x2 block with eigenvalues
+    # -1 and -1e-12 is not negative definite with room
+    nearly = np.diag([-1.0, -1e-12])
+    assert not _check_family(Family("ii", True, [((0,), nearly)], layout=""), 1e-9, L).passed
+
+
+def test_certify_takes_a_reduced_rule_design():
+    from fuzzypdc.synthesis.reduced import robust_reduced_design
+
+    model = SimpleNamespace(**vars(robot_model()))
+    from fuzzypdc.robot.paths import Reference, paper_path
+    from fuzzypdc.robot.tracking import PREMISE_NAMES, robot_ts_model
+
+    full = robot_ts_model(Reference(paper_path("a")))
+    rd = robust_reduced_design(full, keep=PREMISE_NAMES[:2], decay_rate=0.5)
+    assert rd.certified
+    assert certify(rd.design, full).passed
+    assert model.A.shape == (16, 3, 3)

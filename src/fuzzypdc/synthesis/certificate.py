@@ -6,7 +6,8 @@ are computed in balanced coordinates (the congruence ``T S T'`` with ``P = L L'`
 ``L'`` on the state rows, keeps the inertia and puts the state rows on the scale of ``P``).
 
 One tolerance rule: a block passes as ``< 0`` when its largest eigenvalue is below
-``-rel_tol * ||block||_2`` and as ``<= 0`` when below ``+rel_tol * ||block||_2``; ``P`` must
+``-rel_tol * ||block||_2`` and as ``<= 0`` when it is not positive (the back ends impose both at
+``<= -margin I``, so a solver's answer meets them with room); ``P`` must
 have ``lambda_min(P) > rel_tol * ||P||_2``.  The certificate reports the worst block's margin
 both absolutely (``-lambda_max``) and relative to the block's norm.
 """
@@ -237,7 +238,9 @@ def _check_family(fam: Family, rel_tol: float, L: np.ndarray) -> BlockCheck:
     lam_max = lam[:, -1]
     scale = np.abs(lam).max(axis=1)
     tol = rel_tol * scale
-    ok = lam_max < -tol if fam.strict else lam_max <= tol
+    # strict blocks need a margin relative to their norm; non-strict ones may not be positive
+    # at all (a small positive eigenvalue per pair can add up over the r (r - 1) / 2 pairs)
+    ok = lam_max < -tol if fam.strict else lam_max <= 0.0
     return BlockCheck(
         family=fam.name,
         strict=fam.strict,

@@ -241,10 +241,9 @@ def families(
         """``sym + cx X Q X + sum_k c_k M_k' R M_k <= 0`` as a Schur complement."""
         if not cost:
             return sym
+        # every column is kept, a zero weight included (sqrt(0) G = 0 beside -I), so that the
+        # blocks of one family have one size whatever the weights (rho_j = 0 in IT2)
         cols = [(cx, Qh @ X)] + [(ck, Rh @ M[k]) for ck, k in terms]
-        cols = [(ck, Gk) for ck, Gk in cols if ck > 0]
-        if not cols:
-            return sym
         rows = [[sym] + [np.sqrt(ck) * Gk.T for ck, Gk in cols]]
         for a, (_, Ga) in enumerate(cols):
             row = [np.sqrt(cols[a][0]) * Ga]

@@ -257,6 +257,8 @@ def certify(candidate, model, *, rel_tol: float = CHECK_REL_TOL, **kwargs) -> Ce
     """
     A, B = model_arrays(model)
     r, n, m = B.shape
+    if isinstance(candidate, Design) and candidate.problem is not None:
+        r = candidate.problem.options.n_rules  # a reduced-rule controller has fewer rules
     unknown = sorted(set(kwargs) - set(CONDITION_NAMES))
     if unknown:
         raise InvalidInputError(
