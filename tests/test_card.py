@@ -195,6 +195,21 @@ def test_edit_that_keeps_the_certificate_fails_the_sha256(type1):
 
 
 @pytest.mark.parametrize(
+    "edit",
+    [
+        lambda d: d["certified_region"].__setitem__("level", d["certified_region"]["level"] * 1e6),
+        lambda d: d["certificate"].__setitem__("relative_margin", 0.5),
+    ],
+    ids=["region-level", "certificate-margin"],
+)
+def test_edited_region_or_certificate_summary_fails_the_sha256(type1, edit):
+    """What the card claims besides the gains (region, margins) cannot be inflated by hand."""
+    _, card, _ = type1
+    with pytest.raises(InvalidInputError, match=r"\$\.sha256: expected"):
+        card_from_dict(_tampered(card, edit))
+
+
+@pytest.mark.parametrize(
     "edit, field",
     [
         (lambda d: d["gains"].pop("P"), "$.gains: 'P' is a required property"),

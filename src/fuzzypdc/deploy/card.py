@@ -45,7 +45,16 @@ CARD_FORMAT = "fuzzypdc-controller-card"
 #: The ``format_version`` this module writes and reads.
 CARD_VERSION = 1
 #: The parts of a card its sha256 covers (the numbers that make the controller).
-HASHED_KEYS = ("kind", "premises", "rule_order", "model", "gains", "conditions")
+HASHED_KEYS = (
+    "kind",
+    "premises",
+    "rule_order",
+    "model",
+    "gains",
+    "conditions",
+    "certificate",
+    "certified_region",
+)
 #: Relative tolerance of the comparison of the rebuilt model with the card's ``A``, ``B``.
 MODEL_RTOL = 1e-12
 
