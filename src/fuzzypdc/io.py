@@ -719,7 +719,7 @@ def stdout_to_stderr(enabled: bool = True):
     """
     import sys
 
-    if not enabled:
+    if not enabled or sys.stdout is None:  # no standard output at all: nothing to keep clean
         yield
         return
     sys.stdout.flush()
@@ -728,9 +728,13 @@ def stdout_to_stderr(enabled: bool = True):
     except OSError:  # no descriptor 1 (closed by the caller): nothing to keep clean
         saved = None
     if saved is not None:
-        os.dup2(2, 1)
+        try:
+            os.dup2(2, 1)
+        except OSError:  # no descriptor 2 either: leave descriptor 1 as it is
+            os.close(saved)
+            saved = None
     python_stdout = sys.stdout
-    sys.stdout = sys.stderr
+    sys.stdout = sys.stderr if sys.stderr is not None else open(os.devnull, "w")  # noqa: SIM115
     try:
         yield
     finally:

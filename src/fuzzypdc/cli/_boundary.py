@@ -102,6 +102,8 @@ def report(command: str, exc: BaseException, *, config=None) -> int:
 
 
 def _say(text: str) -> None:
+    if sys.stderr is None:  # started with standard error closed: the exit code still tells
+        return
     try:
         print(text, file=sys.stderr, flush=True)
     except (OSError, ValueError):  # stderr closed: the exit code still tells
