@@ -580,3 +580,24 @@ def test_a_failed_scheduler_connect_with_force_keeps_the_old_records(tmp_path, m
         run_sweep(_spec(), out, scheduler=_closed_port_address(), force=True, progress=False)
     assert out.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.jsonl"]
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["\nDear diary, a blank line first\n", None],
+    ids=["blank-first-line", "record-then-notes"],
+)
+def test_force_never_overwrites_a_file_that_is_not_all_records(tmp_path, text):
+    """--force replaces a sweep record file; a file with any other line is left byte-identical."""
+    from fuzzypdc.study.sweep import SweepSpec, run_sweep
+
+    spec = SweepSpec(name="t", point="toy", grid={"x": [0.1]})
+    out = tmp_path / "out.jsonl"
+    if text is None:  # a real record file, then the user's own notes appended to it
+        run_sweep(spec, out, n_workers=1, progress=False)
+        text = out.read_text(encoding="utf-8") + "my analysis of these results\n"
+    out.write_text(text, encoding="utf-8")
+    before = out.read_bytes()
+    with pytest.raises(InvalidInputError, match="left untouched"):
+        run_sweep(spec, out, n_workers=1, force=True, progress=False)
+    assert out.read_bytes() == before

@@ -1196,17 +1196,6 @@ def _not_a_record_file(path: Path, lineno: int, exc: Exception, *, first: bool):
     )
 
 
-def _is_record_file_start(path: Path) -> bool:
-    """True when ``path`` is empty or its first line is a record (or a torn one)."""
-    with path.open("rb") as fh:
-        first = fh.readline(1 << 20)
-    if not first.strip():
-        return True
-    if not first.endswith(b"\n"):
-        return _is_torn_record(first) or _is_record(first)
-    return _is_record(first)
-
-
 def _is_record(line: bytes) -> bool:
     try:
         _parse_record(line)
@@ -1240,12 +1229,14 @@ def _prepare_output(
     if not out_path.exists():
         return {}, _OutputPlan("create")
     if force:
-        if not _is_record_file_start(out_path):
+        try:
+            _read_jsonl(out_path)  # every line a record (a torn last one allowed), or refused
+        except InvalidInputError as exc:
             raise InvalidInputError(
-                f"{out_path}: is not a sweep record file (its first line is not a record), so "
-                "force=True (--force) does not overwrite it; it was left untouched; choose "
-                "another output, or remove the file yourself if it is really to be replaced"
-            )
+                f"{exc}; force=True (--force) overwrites only a sweep record file, so it was "
+                "left untouched; choose another output, or remove the file yourself if it is "
+                "really to be replaced"
+            ) from None
         return {}, _OutputPlan("replace")
     if not resume:
         raise InvalidInputError(
