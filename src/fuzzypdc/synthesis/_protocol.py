@@ -35,9 +35,9 @@ from fuzzypdc.synthesis.conditions import Conditions
 from fuzzypdc.synthesis.result import Attempt, Design
 from fuzzypdc.synthesis.status import (
     CERTIFIED,
+    INFEASIBILITY_PROVEN,
     INFEASIBLE,
     POINT_RETURNED,
-    PROVEN_INFEASIBLE,
     UNDETERMINED,
 )
 
@@ -132,7 +132,7 @@ class Solver:
 
         # 1. the chosen back end at the options' margin
         design, ans = attempt(o.backend, o.solver, o.margin)
-        if design is None and ans.outcome == PROVEN_INFEASIBLE:
+        if design is None and ans.outcome in INFEASIBILITY_PROVEN:
             design = self._infeasible(c, attempts)
             if o.diagnose if diagnose is None else diagnose:
                 design = self._diagnose(design, A, B)
