@@ -110,8 +110,12 @@ def test_conic_data_is_the_statement(opts):
     X = lay.value(x, 0)
     M = [lay.value(x, 1 + j) for j in range(3)]
     gamma = lay.value(x, backend._gamma_index) if o.objective == "guaranteed-cost" else None
-    fams = families(cond, model.A, model.B, Variables(X, M, None, gamma), alpha, np.block,
-                    imposed=True)  # fmt: skip
+    lift = None
+    if o.objective == "guaranteed-cost":  # the cost lift's variables at x too
+        at = backend._index
+        lift = {"W": [lay.value(x, at[f"W_{k}"]) for k in range(3)], "V": lay.value(x, at["V"])}
+    fams = families(cond, model.A, model.B, Variables(X, M, None, gamma, lift=lift), alpha,
+                    np.block, imposed=True)  # fmt: skip
     expected = [
         ((-margin if fam.tightened else 0.0) * np.eye(blk.shape[0]) - blk)
         for fam in fams

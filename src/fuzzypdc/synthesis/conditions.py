@@ -344,7 +344,14 @@ class Conditions:
         size = _objective_size(o)
         gamma = add("gamma", (size, 1)) if size else None
         tau = add("tau", (1, 1)) if self.free_gain_bound else None
-        return Variables(X, M, slack.get("Y"), gamma, tau, slack=slack)
+        lift = None
+        if o.objective == "guaranteed-cost":
+            # the cost's quadratic terms as variables (`families`: the cost lift)
+            lift = {
+                "W": [add(f"W_{k}", (n, n), symmetric=True) for k in range(r)],
+                "V": add("V", (n, n), symmetric=True),
+            }
+        return Variables(X, M, slack.get("Y"), gamma, tau, slack=slack, lift=lift)
 
     def blocks(self, v: Variables, A, B, alpha, bmat) -> list[Family]:
         """Every family imposed (`families` with ``imposed=True``)."""
@@ -412,7 +419,10 @@ class Variables:
     or None, ``gamma`` a ``(1, 1)`` cost bound or None, ``tau`` the ``(1, 1)`` scalar of the
     imposed gain bound or None, ``F`` the numeric gains ``(r_c, m, n)`` (the certificate's
     algebra only: it checks the gain bound on them directly), ``slack`` the family's own
-    variables by name (`Conditions.slack_variables`), each a sequence of ``(n, n)``.
+    variables by name (`Conditions.slack_variables`), each a sequence of ``(n, n)``; ``lift``
+    the cost lift of the back ends' algebras (``{"W": [W_k (n, n) per controller rule], "V":
+    (n, n)}``, `families`), None in the certificate's algebra, which uses the least lift
+    ``W_k = M_k' R M_k``, ``V = X Q X``.
     """
 
     X: object
@@ -422,6 +432,7 @@ class Variables:
     tau: object = None
     F: object = None
     slack: dict | None = None
+    lift: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -475,11 +486,17 @@ def families(
     X = v.X
     M = [c.gains[j] @ X for j in range(r_c)] if v.M is None else list(v.M)
     cost = o.objective == "guaranteed-cost"
-    Qh, Rh = (_sqrtm_psd(o.Q), _sqrtm_psd(o.R)) if cost else (None, None)
     AX: dict = {}
     G: dict = {}
     Gam: dict = {}
     aX = 2 * alpha * X
+    if cost and v.lift is None:
+        # the certificate's algebra (numbers): the least lift, so each block is the Schur
+        # complement of the cost condition itself
+        W = [M[k].T @ o.R @ M[k] for k in range(r_c)]
+        V = X @ o.Q @ X
+    elif cost:
+        W, V = list(v.lift["W"]), v.lift["V"]
 
     def local(i: int, j: int):
         """``A_i X - B_i M_j``."""
@@ -496,20 +513,14 @@ def families(
         return Gam[i, j]
 
     def with_cost(sym, cx: float, terms):
-        """``sym + cx X Q X + sum_k c_k M_k' R M_k <= 0`` as a Schur complement."""
+        """``sym + cx X Q X + sum_k c_k M_k' R M_k <= 0``, through the lift ``V >= X Q X``,
+        ``W_k >= M_k' R M_k`` (``sym + cx V + sum_k c_k W_k``, ``n x n``)."""
         if not cost:
             return sym
-        # every column is kept, a zero weight included (sqrt(0) G = 0 beside -I), so that the
-        # blocks of one family have one size whatever the weights (rho_j = 0 in IT2)
-        cols = [(cx, Qh @ X)] + [(ck, Rh @ M[k]) for ck, k in terms]
-        rows = [[sym] + [np.sqrt(ck) * Gk.T for ck, Gk in cols]]
-        for a, (_, Ga) in enumerate(cols):
-            row = [np.sqrt(cols[a][0]) * Ga]
-            for b, (_, Gb) in enumerate(cols):
-                k_a, k_b = Ga.shape[0], Gb.shape[0]
-                row.append(-np.eye(k_a) if a == b else np.zeros((k_a, k_b)))
-            rows.append(row)
-        return bmat(rows)
+        out = sym + cx * V
+        for ck, k in terms:
+            out = out + ck * W[k]
+        return out
 
     fams: list[Family] = []
     if c.matching == "membership-dependent":
@@ -600,6 +611,8 @@ def families(
             fams.append(Family("gain-floor", False, [((), tau_n - X)], checked=False))
         if cost and v.gamma is not None:
             fams += _cost_epigraph(o, X, v.gamma, bmat)
+        if cost and v.lift is not None:
+            fams += _cost_lift(o, X, M, W, V, bmat)
         if o.objective == "closest-gains" and v.gamma is not None:
             fams.append(_gain_distance_epigraph(o, X, M, v.gamma, bmat))
     return fams
@@ -714,6 +727,26 @@ def _cost_epigraph(o: SynthesisOptions, X, gamma, bmat) -> list[Family]:
             )
         )
     return fams
+
+
+def _cost_lift(o: SynthesisOptions, X, M, W, V, bmat) -> list[Family]:
+    """``W_k >= M_k' R M_k`` and ``V >= X Q X`` as ``[[W_k, M_k' R^1/2], [R^1/2 M_k, I]] >= 0``
+    and ``[[V, X Q^1/2], [Q^1/2 X, I]] >= 0``; imposed only.
+
+    Every cost block is monotone in ``W`` and ``V`` with non-negative weights, so a point that
+    meets the lifted blocks meets them at the least lift ``W_k = M_k' R M_k``, ``V = X Q X``,
+    which is what the certificate checks: the lift changes the size of the blocks the solver
+    sees (``n x n`` for every pair instead of ``n + n + (number of gains) m``), not the set of
+    certified ``(X, M)`` (SPEC section 6; docs/theory.md).
+    """
+    n, m = o.n_states, o.n_inputs
+    Qh, Rh = _sqrtm_psd(o.Q), _sqrtm_psd(o.R)
+    w_blocks = [((k,), -bmat([[W[k], M[k].T @ Rh], [Rh @ M[k], np.eye(m)]])) for k in range(len(W))]
+    v_block = [((), -bmat([[V, X @ Qh], [Qh @ X, np.eye(n)]]))]
+    return [
+        Family("cost-lift-W", False, w_blocks, checked=False, tightened=False),
+        Family("cost-lift-V", False, v_block, checked=False, tightened=False),
+    ]
 
 
 def _gain_distance_epigraph(o: SynthesisOptions, X, M, t, bmat) -> Family:
