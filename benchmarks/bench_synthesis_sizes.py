@@ -7,6 +7,8 @@ Rows (each the conic back end beside the cvxpy back end, measured in the same ru
   then with an input bound, a region box and a pole region (``Disc(0, 50)``) added;
 - the 16-rule IT2 model of the study's path family (membership-dependent Tanaka-Wang, the
   same guaranteed cost);
+- the two guaranteed-cost rows again with ``cost_lift=True`` (``n x n`` cost blocks, the same
+  statement's optimum, `fuzzypdc.synthesis.SynthesisOptions`);
 - random models of 64 and 256 rules (6 and 8 premises; 4 states, 2 inputs; ``A_i = A_0 +
   0.05 N(0, 1)``, ``B_i = B_0 + 0.05 N(0, 1)``, seed 0), Tanaka-Wang with decay rate 0.1.
 
@@ -119,6 +121,22 @@ def problems(quick: bool):
             3,
             False,
         ),
+        (
+            "16 rules, guaranteed cost, cost_lift",
+            "type1-gc",
+            t1,
+            lambda bk: synthesize(t1, backend=bk, diagnose=False, cost_lift=True, **gc),
+            5,
+            False,
+        ),
+        (
+            "16 rules IT2, guaranteed cost, cost_lift",
+            "it2-gc",
+            it2,
+            lambda bk: synthesize_it2(it2, backend=bk, diagnose=False, cost_lift=True, **gc),
+            3,
+            False,
+        ),
     ]
     for p, key in ((6, "random-64"), (8, "random-256")):
         if quick and p == 8:
@@ -204,7 +222,7 @@ def main(argv=None) -> int:
             }
         )
     head = (
-        f"{'problem':<40} {'verdict':>10} {'conic s':>9} {'cvxpy s':>9} {'ratio':>7} "
+        f"{'problem':<42} {'verdict':>10} {'conic s':>9} {'cvxpy s':>9} {'ratio':>7} "
         f"{'target s':>9} {'met':>4}"
     )
     print(head)
@@ -213,7 +231,7 @@ def main(argv=None) -> int:
         cvs = "-" if r["cvxpy_s"] is None else f"{r['cvxpy_s']:.3f}"
         ratio = "-" if r["ratio_conic_over_cvxpy"] is None else f"{r['ratio_conic_over_cvxpy']:.3f}"
         print(
-            f"{r['problem']:<40} {r['verdict']:>10} {r['conic_s']:>9.3f} {cvs:>9} {ratio:>7} "
+            f"{r['problem']:<42} {r['verdict']:>10} {r['conic_s']:>9.3f} {cvs:>9} {ratio:>7} "
             f"{r['target_s']:>9.3f} {'yes' if r['target_met'] else 'no':>4}"
         )
     print("times: seconds per design (median); ratio conic / cvxpy (below 1: conic faster)")

@@ -90,6 +90,7 @@ def test_both_back_ends_reach_the_same_verdict(name):
     [
         {"conditions": "tanaka-wang", "decay_rate": 0.4},
         {"conditions": "tuan", "objective": "guaranteed-cost", "e0": E0},
+        {"conditions": "tuan", "objective": "guaranteed-cost", "e0": E0, "cost_lift": True},
         {"conditions": "all-pairs", "e0": E0, "input_bound": 3.0, "region_box": [1.0, 2.0, 3.0]},
         {"pole_region": [Strip(0.3), Disc(2.0, 9.0), Cone(1.0)]},
     ],
@@ -111,7 +112,7 @@ def test_conic_data_is_the_statement(opts):
     M = [lay.value(x, 1 + j) for j in range(3)]
     gamma = lay.value(x, backend._gamma_index) if o.objective == "guaranteed-cost" else None
     lift = None
-    if o.objective == "guaranteed-cost":  # the cost lift's variables at x too
+    if o.cost_lift:  # the cost lift's variables at x too
         at = backend._index
         lift = {"W": [lay.value(x, at[f"W_{k}"]) for k in range(3)], "V": lay.value(x, at["V"])}
     fams = families(cond, model.A, model.B, Variables(X, M, None, gamma, lift=lift), alpha,

@@ -1,15 +1,18 @@
-"""The guaranteed cost through the lift ``W_k >= M_k' R M_k``, ``V >= X Q X`` (issue 16).
+"""The guaranteed cost through the lift ``W_k >= M_k' R M_k``, ``V >= X Q X`` (option
+``cost_lift``, issue 16).
 
-The back ends solve every cost block as ``n x n`` (``sym + c V + sum_k c_k W_k``) beside the lift
-blocks; the certificate checks the cost blocks at the least lift, the Schur complement of the
-cost condition itself.  What must hold:
+With the option the back ends solve every cost block as ``n x n`` (``sym + c V + sum_k c_k
+W_k``) beside the lift blocks; the certificate checks the Schur blocks of the cost either way.
+What must hold:
 
-- the certificate's ``n x n`` block is negative exactly when the textbook Schur block
-  ``[[sym, (Q^1/2 X)', (R^1/2 M_k)', ...], [Q^1/2 X, -I/c, ...], ...]`` is (Schur's lemma,
-  checked here on random points near the edge, with an independent construction);
-- the lifted solve reaches the optimum of the textbook statement, written here in cvxpy
-  independently of `fuzzypdc.synthesis.conditions`;
-- no cone of the solver's data is larger than the lift's: the pair blocks are ``n x n``.
+- at the least lift a lifted block is negative exactly when the Schur block is (Schur's lemma,
+  on random points near the edge, through `families` in both forms and an independent Schur
+  construction);
+- the lifted solve reaches the optimum of the Schur statement, written here in cvxpy
+  independently of `fuzzypdc.synthesis.conditions`, and its design passes the certificate;
+- no cone of the lifted solver data is larger than the lift's (the pair blocks are ``n x n``),
+  where the Schur statement's pair blocks are ``2 n + 2 m``;
+- without the option nothing changes: no lift variable, no lift block.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import cvxpy as cp
 import numpy as np
 import pytest
+import scipy.linalg
 from test_synthesis import random_model, robot_model
 
 from fuzzypdc.synthesis import CERTIFIED, SynthesisOptions, certify, synthesize
@@ -36,8 +40,8 @@ def _textbook_pair_block(A, B, X, M, Q, R, k, j, alpha):
         (A[a] @ X - B[a] @ M[b]) + (A[a] @ X - B[a] @ M[b]).T + 2 * alpha * X
         for a, b in ((k, j), (j, k))
     )
-    Qh = np.linalg.cholesky(Q).T  # any square root: G'G = X Q X
-    Rh = np.linalg.cholesky(R).T
+    Qh = scipy.linalg.sqrtm(Q).real  # the symmetric square roots
+    Rh = scipy.linalg.sqrtm(R).real
     cols = [np.sqrt(2.0) * Qh @ X, Rh @ M[k], Rh @ M[j]]
     sizes = [n, m, m]
     top = [S] + [g.T for g in cols]
@@ -49,7 +53,7 @@ def _textbook_pair_block(A, B, X, M, Q, R, k, j, alpha):
     return np.block(rows)
 
 
-def test_certificate_block_is_negative_exactly_when_the_textbook_block_is():
+def test_lifted_block_is_negative_exactly_when_the_schur_block_is():
     """Schur's lemma through `families`: sign of lambda_max agrees on points near the edge."""
     rng = np.random.default_rng(0)
     r, n, m = 3, 3, 2
@@ -57,22 +61,29 @@ def test_certificate_block_is_negative_exactly_when_the_textbook_block_is():
     Q, R = np.diag([1.0, 2.0, 3.0]), np.array([[1.0, 0.2], [0.2, 0.5]])
     o = SynthesisOptions(r, n, m, objective="guaranteed-cost", Q=Q, R=R, e0=E0)
     c = Conditions(o)
+
+    def pair(A, X, M, lift):
+        fams = families(c, A, model.B, Variables(X=X, M=M, lift=lift), 0.0, np.block)
+        return dict(next(f for f in fams if f.name == "cost_ij").blocks)[(0, 1)], fams
+
     agree = {True: 0, False: 0}
     for _ in range(200):
         G = rng.normal(size=(n, n))
         X = G @ G.T + 0.1 * np.eye(n)
         M = [rng.normal(size=(m, n)) for _ in range(r)]
+        least = {"W": [Mk.T @ R @ Mk for Mk in M], "V": X @ Q @ X}
         # shift A so that the pair block (0, 1) sits near its edge
-        fams = families(c, model.A, model.B, Variables(X=X, M=M), 0.0, np.block)
-        pair = dict(next(f for f in fams if f.name == "cost_ij").blocks)[(0, 1)]
-        shift = -0.5 * np.linalg.eigvalsh(pair)[-1] + 0.05 * rng.normal()
+        small, _ = pair(model.A, X, M, least)
+        shift = -0.5 * np.linalg.eigvalsh(small)[-1] + 0.05 * rng.normal()
         A = model.A + shift * np.linalg.inv(X)[None] / 2.0  # adds shift * I to He(A X) per term
-        fams = families(c, A, model.B, Variables(X=X, M=M), 0.0, np.block)
-        small = dict(next(f for f in fams if f.name == "cost_ij").blocks)[(0, 1)]
-        big = _textbook_pair_block(A, model.B, X, M, Q, R, 0, 1, 0.0)
+        small, _ = pair(A, X, M, least)
+        schur, fams = pair(A, X, M, None)
+        independent = _textbook_pair_block(A, model.B, X, M, Q, R, 0, 1, 0.0)
+        assert schur.shape == (2 * n + 2 * m,) * 2 and small.shape == (n, n)
+        np.testing.assert_allclose(schur, independent, atol=1e-12)
         neg_small = np.linalg.eigvalsh(0.5 * (small + small.T))[-1] < 0
-        neg_big = np.linalg.eigvalsh(0.5 * (big + big.T))[-1] < 0
-        assert neg_small == neg_big
+        neg_schur = np.linalg.eigvalsh(0.5 * (schur + schur.T))[-1] < 0
+        assert neg_small == neg_schur
         agree[bool(neg_small)] += 1
     assert agree[True] > 20 and agree[False] > 20, agree  # both sides of the edge were reached
     # the lift is imposed, never certified: the certificate's families do not contain it
@@ -113,35 +124,56 @@ def _textbook_optimum(A, B, Q, R, e0, margin):
 
 
 @pytest.mark.parametrize("which", ["random", "robot"])
-def test_lifted_solve_reaches_the_textbook_optimum(which):
-    """Both back ends' lifted statement reach the textbook statement's optimum at one margin,
-    and the protocol's design passes the public certificate."""
+def test_lifted_solve_reaches_the_schur_optimum(which):
+    """Both back ends' lifted statement reach the Schur statement's optimum at one margin, and
+    a lifted design passes the public certificate."""
     if which == "random":
         model, Q, R = random_model(r=4, n=3, m=2, seed=3), np.diag([1.0, 2.0, 0.5]), np.eye(2)
     else:
         model, Q, R = robot_model(), np.diag([10.0, 10.0, 30.0]), np.eye(2)
     r, n, m = model.B.shape
     margin = 1e-6
-    o = SynthesisOptions(r, n, m, objective="guaranteed-cost", Q=Q, R=R, e0=E0)
+    o = SynthesisOptions(r, n, m, objective="guaranteed-cost", Q=Q, R=R, e0=E0, cost_lift=True)
     ref = _textbook_optimum(model.A, model.B, Q, R, E0, margin)
     for backend in (ConicBackend, CvxpyBackend):
         ans = backend(Conditions(o)).solve(model.A, model.B, 0.0, margin)
         assert ans.point is not None, ans.native
         assert ans.point["gamma"] == pytest.approx(ref, rel=1e-5), (backend, ref)
-        d = synthesize(model, backend="conic" if backend is ConicBackend else "cvxpy",
-                       objective="guaranteed-cost", Q=Q, R=R, e0=E0, diagnose=False)  # fmt: skip
-        assert d.status == CERTIFIED, d.message
-        assert certify(d, model).passed
-        assert d.cost_bound >= ref * (1 - 1e-6)  # a certified bound is never below the optimum
+    kw = dict(objective="guaranteed-cost", Q=Q, R=R, e0=E0, diagnose=False)
+    for backend in ("conic", "cvxpy"):
+        d = synthesize(model, backend=backend, cost_lift=True, **kw)
+        plain = synthesize(model, backend=backend, **kw)
+        assert d.status == plain.status == CERTIFIED, d.message
+        assert certify(d, model, Q=Q, R=R, e0=E0, objective="guaranteed-cost").passed
+        # the same statement certifies both; the bounds agree to the protocol's retry margin
+        assert d.cost_bound == pytest.approx(plain.cost_bound, rel=1e-2)
+
+
+def _cone_sizes(cost_lift: bool):
+    model = robot_model()
+    o = SynthesisOptions(16, 3, 2, objective="guaranteed-cost", Q=np.diag([10.0, 10, 30]),
+                         R=np.eye(2), e0=E0, cost_lift=cost_lift)  # fmt: skip
+    be = ConicBackend(Conditions(o))
+    _, _, _, _, cones = be.data(model.A, model.B, 0.0, 1e-6)
+    return [int(str(c).split("(")[1].rstrip(")")) for c in cones], be
 
 
 def test_no_cone_is_larger_than_the_lift_on_the_16_rule_cost_problem():
-    model = robot_model()
-    o = SynthesisOptions(16, 3, 2, objective="guaranteed-cost", Q=np.diag([10.0, 10, 30]),
-                         R=np.eye(2), e0=E0)  # fmt: skip
-    be = ConicBackend(Conditions(o))
-    _, _, _, _, cones = be.data(model.A, model.B, 0.0, 1e-6)
-    sizes = sorted({int(str(c).split("(")[1].rstrip(")")) for c in cones})
-    # 3: every cost block and the pairs; 4: the e0 epigraph; 5: a W_k lift; 6: the V lift
-    assert sizes == [3, 4, 5, 6], sizes
-    assert len(cones) == 16 + 120 + 16 + 1 + 1 + 1  # diagonal, pairs, W_k, V, epigraph, X floor
+    sizes, be = _cone_sizes(True)
+    # 3: every cost block and the pairs, the X floor; 4: the e0 epigraph; 5: a W_k lift; 6: V
+    assert sorted(set(sizes)) == [3, 4, 5, 6], sizes
+    assert len(sizes) == 16 + 120 + 1 + 1 + 16 + 1  # diagonal, pairs, floor, epigraph, W_k, V
+    assert {"V", "W_0", "W_15"} <= set(be._index)
+    # without the option: the Schur statement, 2 n + m rows per diagonal block, 2 n + 2 m per
+    # pair, and no lift variable
+    sizes, be = _cone_sizes(False)
+    assert sorted(set(sizes)) == [3, 4, 8, 10], sizes
+    assert sizes.count(10) == 120 and sizes.count(8) == 16
+    assert not {"V", "W_0"} & set(be._index)
+
+
+def test_cost_lift_takes_a_bool_only():
+    from fuzzypdc.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="cost_lift: expected True or False"):
+        SynthesisOptions.create(2, 2, 1, cost_lift="no")

@@ -221,11 +221,10 @@ def test_robot_rate_bounds_contain_finite_differences_on_closed_loop_runs(robot_
 
 def test_robot_type1_gains_certified_by_premise_rates(robot_design):
     """The default type-1 design's gains: a fuzzy Lyapunov function at a decay rate above the
-    largest one a common P certifies for the same gains (measured by bisection: 0.426 1/s for
-    the common P, 0.474 1/s for the premise-rate form)."""
+    largest one a common P certifies for the same gains (0.385 1/s when measured)."""
     ref, rd = robot_design
     rates = membership_rate_bounds(ref, rd.design.F, box=ERROR_BOX, model=rd.model)
-    alpha = 0.45
+    alpha = 0.42
     common = certify_fuzzy_lyapunov(rd.model, rd.design.F, common=True, decay_rate=alpha)
     assert common.status == "infeasible"
     flf = certify_fuzzy_lyapunov(
@@ -287,21 +286,19 @@ def test_flf_enlarges_the_certified_decay_rate():
 
 
 def test_robot_start_covered_by_flf_but_not_by_a_common_p(robot_design):
-    """Path (a), the default type-1 design's gains: no common P has e0 = 1.02 E0_PAPER in a level
-    set inside the box (proved by Clarabel), a premise-rate fuzzy Lyapunov function does, and V
-    decreases along the simulated run (measured by bisection on the factor: a common P covers up
-    to 1.0005 E0_PAPER, the premise-rate form up to 1.042 E0_PAPER)."""
+    """Path (a), the default type-1 design's gains: no common P has e0 = E0_PAPER in a level set
+    inside the box (proved by Clarabel), a premise-rate fuzzy Lyapunov function does (measured:
+    max_k e0' P_k e0 = 0.9999 <= c = 1.0001), and V decreases along the simulated run."""
     from fuzzypdc.study.scenarios import E0_PAPER
 
     ref, rd = robot_design
     F = rd.design.F
-    e0 = 1.02 * np.asarray(E0_PAPER, dtype=float)
     rates = membership_rate_bounds(ref, F, box=ERROR_BOX, model=rd.model)
-    kw = dict(box=ERROR_BOX, e0=e0, cover_e0=True)
+    kw = dict(box=ERROR_BOX, e0=E0_PAPER, cover_e0=True)
     assert certify_fuzzy_lyapunov(rd.model, F, common=True, **kw).status == "infeasible"
     flf = certify_fuzzy_lyapunov(rd.model, F, premise_rates=rates.beta, **kw)
     assert flf.certified and flf.e0_covered
-    sim = simulate(ref, rd.controller(), e0, t_final=ref.duration)
+    sim = simulate(ref, rd.controller(), E0_PAPER, t_final=ref.duration)
     e = sim.e[:, 0]
     h = rd.model.firing_strengths(premises(e, ref.sample(sim.t)))
     V = np.einsum("tk,ta,kab,tb->t", h, e, flf.P, e)

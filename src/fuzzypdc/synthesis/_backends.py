@@ -48,9 +48,6 @@ CLARABEL_SETTINGS = {
     "iterative_refinement_reltol": 1e-14,
     "iterative_refinement_abstol": 1e-14,
     "iterative_refinement_max_iter": 20,
-    # the blocks are small and dense (at most one cone of a problem decomposes): the chordal
-    # analysis costs more than it saves (`benchmarks/bench_synthesis_sizes.py`)
-    "chordal_decomposition_enable": False,
 }
 #: SCS (the fallback) is capped so that a hopeless fallback costs seconds, not minutes.
 SCS_SETTINGS = {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 5_000, "time_limit_secs": 8.0}

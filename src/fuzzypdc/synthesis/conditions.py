@@ -48,7 +48,8 @@ congruent (by ``P``) to ``(A_i - B_i F_j)' P + P (A_i - B_i F_j) + 2 alpha P < 0
 common-quadratic analysis of the given gains.
 
 Options that combine with any of them: the guaranteed cost ``J = int e'Qe + u'Ru dt`` (each
-``Gamma`` block gains ``X Q X + M' R M`` terms, written as a Schur complement), the ellipsoid
+``Gamma`` block gains ``X Q X + M' R M`` terms, written as a Schur complement, or solved
+through the lift ``V >= X Q X``, ``W_k >= M_k' R M_k`` with option ``cost_lift``), the ellipsoid
 ``{e' P e <= 1}`` through ``e0`` (``[[1, e0'], [e0, X]] >= 0``), the input bound ``||u|| <= mu``
 on it (``[[X, M_k'], [M_k, mu^2 I]] >= 0``), a box containing it (``X_kk <= b_k^2``), and pole
 regions of the local loops (Chilali and Gahinet [3]_), and the gain bound
@@ -345,7 +346,7 @@ class Conditions:
         gamma = add("gamma", (size, 1)) if size else None
         tau = add("tau", (1, 1)) if self.free_gain_bound else None
         lift = None
-        if o.objective == "guaranteed-cost":
+        if o.objective == "guaranteed-cost" and o.cost_lift:
             # the cost's quadratic terms as variables (`families`: the cost lift)
             lift = {
                 "W": [add(f"W_{k}", (n, n), symmetric=True) for k in range(r)],
@@ -420,9 +421,9 @@ class Variables:
     imposed gain bound or None, ``F`` the numeric gains ``(r_c, m, n)`` (the certificate's
     algebra only: it checks the gain bound on them directly), ``slack`` the family's own
     variables by name (`Conditions.slack_variables`), each a sequence of ``(n, n)``; ``lift``
-    the cost lift of the back ends' algebras (``{"W": [W_k (n, n) per controller rule], "V":
-    (n, n)}``, `families`), None in the certificate's algebra, which uses the least lift
-    ``W_k = M_k' R M_k``, ``V = X Q X``.
+    the cost lift (``{"W": [W_k (n, n) per controller rule], "V": (n, n)}``, option
+    ``cost_lift``; `families`), None for the Schur statement of the cost (the certificate's
+    algebra always).
     """
 
     X: object
@@ -490,12 +491,8 @@ def families(
     G: dict = {}
     Gam: dict = {}
     aX = 2 * alpha * X
-    if cost and v.lift is None:
-        # the certificate's algebra (numbers): the least lift, so each block is the Schur
-        # complement of the cost condition itself
-        W = [M[k].T @ o.R @ M[k] for k in range(r_c)]
-        V = X @ o.Q @ X
-    elif cost:
+    Qh, Rh = (_sqrtm_psd(o.Q), _sqrtm_psd(o.R)) if cost else (None, None)
+    if cost and v.lift is not None:
         W, V = list(v.lift["W"]), v.lift["V"]
 
     def local(i: int, j: int):
@@ -513,14 +510,27 @@ def families(
         return Gam[i, j]
 
     def with_cost(sym, cx: float, terms):
-        """``sym + cx X Q X + sum_k c_k M_k' R M_k <= 0``, through the lift ``V >= X Q X``,
-        ``W_k >= M_k' R M_k`` (``sym + cx V + sum_k c_k W_k``, ``n x n``)."""
+        """``sym + cx X Q X + sum_k c_k M_k' R M_k <= 0``: as a Schur complement, or through
+        the lift ``V >= X Q X``, ``W_k >= M_k' R M_k`` when the algebra carries it
+        (``sym + cx V + sum_k c_k W_k``, ``n x n``; `_cost_lift`)."""
         if not cost:
             return sym
-        out = sym + cx * V
-        for ck, k in terms:
-            out = out + ck * W[k]
-        return out
+        if v.lift is not None:
+            out = sym + cx * V
+            for ck, k in terms:
+                out = out + ck * W[k]
+            return out
+        # every column is kept, a zero weight included (sqrt(0) G = 0 beside -I), so that the
+        # blocks of one family have one size whatever the weights (rho_j = 0 in IT2)
+        cols = [(cx, Qh @ X)] + [(ck, Rh @ M[k]) for ck, k in terms]
+        rows = [[sym] + [np.sqrt(ck) * Gk.T for ck, Gk in cols]]
+        for a, (_, Ga) in enumerate(cols):
+            row = [np.sqrt(cols[a][0]) * Ga]
+            for b, (_, Gb) in enumerate(cols):
+                k_a, k_b = Ga.shape[0], Gb.shape[0]
+                row.append(-np.eye(k_a) if a == b else np.zeros((k_a, k_b)))
+            rows.append(row)
+        return bmat(rows)
 
     fams: list[Family] = []
     if c.matching == "membership-dependent":
@@ -735,9 +745,10 @@ def _cost_lift(o: SynthesisOptions, X, M, W, V, bmat) -> list[Family]:
 
     Every cost block is monotone in ``W`` and ``V`` with non-negative weights, so a point that
     meets the lifted blocks meets them at the least lift ``W_k = M_k' R M_k``, ``V = X Q X``,
-    which is what the certificate checks: the lift changes the size of the blocks the solver
-    sees (``n x n`` for every pair instead of ``n + n + (number of gains) m``), not the set of
-    certified ``(X, M)`` (SPEC section 6; docs/theory.md).
+    where a lifted block is the Schur complement of the Schur block the certificate checks
+    (``S + G' G <= 0`` against ``[[S, G'], [G, -I]] <= 0``): the lift changes the size of the
+    blocks the solver sees (``n x n`` instead of ``n + n + (number of gains) m``), not the set
+    of feasible ``(X, M)`` (SPEC section 6; docs/theory.md section 4).
     """
     n, m = o.n_states, o.n_inputs
     Qh, Rh = _sqrtm_psd(o.Q), _sqrtm_psd(o.R)

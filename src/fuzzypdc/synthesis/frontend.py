@@ -64,6 +64,7 @@ def synthesize(
     max_decay_bounds: tuple[float, float] = (0.0, 100.0),
     tol: float = 1e-3,
     diagnose: bool = True,
+    cost_lift: bool = False,
     options: SynthesisOptions | None = None,
 ) -> Design:
     """Design PDC gains by LMIs (SPEC section 6), certified independently.
@@ -146,6 +147,10 @@ def synthesize(
     diagnose : bool, keyword-only
         On a proven infeasibility, re-solve without each optional family to report which
         one is binding (default True).
+    cost_lift : bool, keyword-only
+        Solve a guaranteed cost through its lift (``n x n`` cost blocks; the same feasible
+        set, optimal bound and certificate, about 4x faster on the 16-rule robot model; the
+        gains may differ on a flat optimum; see `SynthesisOptions`).  Default False.
     options : SynthesisOptions, optional, keyword-only
         All of the above at once (then give no other option).
 
@@ -396,6 +401,7 @@ def certify_gains(
     max_decay_bounds: tuple[float, float] = (0.0, 100.0),
     tol: float = 1e-3,
     diagnose: bool = True,
+    cost_lift: bool = False,
 ) -> Design:
     """Certify a given controller: find ``P`` for fixed gains ``F`` on the T-S model.
 
@@ -455,8 +461,8 @@ def certify_gains(
     max_gain : float, optional, keyword-only
         ``kappa``: the gains must have ``||F_j||_2 <= kappa``; fixed gains that break it give
         ``"infeasible"`` from the computed norms, without a solve.
-    margin, backend, solver, fallback, scaling, max_decay_bounds, tol, diagnose : keyword-only
-        As in `synthesize`.
+    margin, backend, solver, fallback, scaling, max_decay_bounds, tol, diagnose, cost_lift
+        Keyword-only, as in `synthesize`.
 
     Returns
     -------

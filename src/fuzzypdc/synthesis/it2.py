@@ -232,6 +232,7 @@ def synthesize_it2(
     max_decay_bounds: tuple[float, float] = (0.0, 100.0),
     tol: float = 1e-3,
     diagnose: bool = True,
+    cost_lift: bool = False,
 ) -> IT2Design:
     """Design IT2 PDC gains certified for imperfect premise matching.
 
@@ -266,7 +267,7 @@ def synthesize_it2(
         `fuzzypdc.synthesis.synthesize` (keyword-only).
     x_bounds : (float, float), optional, keyword-only
         ``lo I <= X <= hi I``, as in `fuzzypdc.synthesis.synthesize`.
-    backend, solver, fallback, scaling, max_decay_bounds, tol, diagnose
+    backend, solver, fallback, scaling, max_decay_bounds, tol, diagnose, cost_lift
         How to solve, as in `fuzzypdc.synthesis.synthesize` (keyword-only); ``scaling`` takes
         ``"auto"`` (the default, as in `synthesize`), None or ``n`` positive numbers.
 

@@ -182,6 +182,13 @@ class SynthesisOptions:
         Bisection tolerance.
     diagnose : bool
         On a proven infeasibility, re-solve without each optional family to say which binds.
+    cost_lift : bool
+        Solve the guaranteed cost through the lift ``V >= X Q X``, ``W_k >= M_k' R M_k``
+        (`fuzzypdc.synthesis.conditions`): every cost block is ``n x n`` instead of a Schur
+        block of ``2 n`` plus the gains' ``m`` rows, the same feasible ``(X, M)`` and optimal
+        bound, faster to solve (4x CPU on the 16-rule robot model).  A cost optimum is often
+        flat in the gains, so the gains found can differ from the default's at the same
+        bound.  The certificate is the same either way.
     """
 
     n_rules: int
@@ -210,6 +217,7 @@ class SynthesisOptions:
     max_decay_bounds: tuple[float, float] = (0.0, 100.0)
     tol: float = 1e-3
     diagnose: bool = True
+    cost_lift: bool = False
 
     @classmethod
     def create(cls, n_rules: int, n_states: int, n_inputs: int, **options) -> SynthesisOptions:
@@ -398,6 +406,7 @@ class SynthesisOptions:
             max_decay_bounds=(lo, hi),
             tol=tol,
             diagnose=bool(o.get("diagnose", True)),
+            cost_lift=_flag("cost_lift", o.get("cost_lift", False)),
         )
 
     @property
@@ -484,6 +493,7 @@ class SynthesisOptions:
             "scaling": _list(self.scaling) if not isinstance(self.scaling, str) else self.scaling,
             "max_decay_bounds": list(self.max_decay_bounds),
             "tol": self.tol,
+            "cost_lift": self.cost_lift,
         }
 
 
@@ -507,10 +517,26 @@ CONDITION_NAMES = (
     "x_bounds",
 )
 #: Options that only change how an answer is found.
-SETTING_NAMES = ("backend", "solver", "fallback", "scaling", "max_decay_bounds", "tol", "diagnose")
+SETTING_NAMES = (
+    "backend",
+    "solver",
+    "fallback",
+    "scaling",
+    "max_decay_bounds",
+    "tol",
+    "diagnose",
+    "cost_lift",
+)
 #: Every option a user sets (the fields of `SynthesisOptions` past the sizes).
 OPTION_NAMES = CONDITION_NAMES + SETTING_NAMES
 assert OPTION_NAMES == tuple(f.name for f in fields(SynthesisOptions))[3:]
+
+
+def _flag(name: str, value) -> bool:
+    """``value`` as a bool, refusing anything that is not one (``"no"`` would be true)."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise InvalidInputError(f"{name}: expected True or False but found {value!r}")
 
 
 def options_in(namespace) -> dict:
