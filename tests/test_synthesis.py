@@ -368,7 +368,16 @@ def test_front_end_signatures_follow_the_one_options_object():
         synthesize_it2: ({"matching", "relaxation", "weight_m"}, {"conditions", "polya_degree"}),
         robust_reduced_design: (
             {"keep"},
-            {"conditions", "polya_degree", "objective", "Q", "R", "pole_region", "diagnose"},
+            {
+                "conditions",
+                "polya_degree",
+                "objective",
+                "Q",
+                "R",
+                "pole_region",
+                "diagnose",
+                "cost_lift",
+            },
         ),
     }
     for fn, (extra, absent) in own.items():
