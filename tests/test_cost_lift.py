@@ -177,3 +177,36 @@ def test_cost_lift_takes_a_bool_only():
 
     with pytest.raises(InvalidInputError, match="cost_lift: expected True or False"):
         SynthesisOptions.create(2, 2, 1, cost_lift="no")
+
+
+@pytest.mark.parametrize("backend", ["conic", "cvxpy"])
+def test_lifted_cost_of_one_fixed_loop_is_its_exact_quadratic_cost(backend):
+    """Fixed gains through the lift: for one linear loop ``G = A - B F`` the least bound
+    ``e0' P e0`` is the Lyapunov equation's exact cost (closed form)."""
+    from fuzzypdc.synthesis import certify_gains
+
+    plant = random_model(r=1, n=3, m=1, seed=0)
+    F = synthesize(plant, decay_rate=0.2).require().F
+    Q, R = np.diag([1.0, 2.0, 3.0]), np.array([[0.5]])
+    G = plant.A[0] - plant.B[0] @ F[0]
+    exact = E0 @ scipy.linalg.solve_continuous_lyapunov(G.T, -(Q + F[0].T @ R @ F[0])) @ E0
+    d = certify_gains(plant, F, objective="guaranteed-cost", Q=Q, R=R, e0=E0, backend=backend,
+                      cost_lift=True)  # fmt: skip
+    assert d.certified, d.message
+    assert exact * (1 - 1e-9) <= d.cost_bound <= exact * (1 + 1e-4)
+
+
+def test_lifted_it2_cost_design_is_certified_with_the_schur_bound():
+    from test_type2 import _small_it2
+
+    from fuzzypdc.synthesis.it2 import certify_it2, synthesize_it2
+
+    model = _small_it2(0.3)
+    e0 = np.array([0.3, -0.2])
+    kw = dict(objective="guaranteed-cost", e0=e0, Q=np.eye(2), R=np.eye(1))
+    lifted = synthesize_it2(model, cost_lift=True, **kw)
+    plain = synthesize_it2(model, **kw)
+    assert lifted.certified and plain.certified, lifted.message
+    cert, ratio = certify_it2(lifted, model)
+    assert cert.passed and (ratio is None or ratio.passed)
+    assert lifted.cost_bound == pytest.approx(plain.cost_bound, rel=1e-3)
