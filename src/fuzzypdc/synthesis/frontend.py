@@ -273,9 +273,56 @@ class SynthesisProblem:
 
 
 class FastSynthesis(SynthesisProblem):
-    """`SynthesisProblem` on the conic back end (the default back end; kept as a name)."""
+    """`SynthesisProblem` on the conic back end, refilled for each new model.
+
+    The same statement, protocol and certificate as `SynthesisProblem`, and the same answers
+    bit for bit, with less work per model (`fuzzypdc.synthesis._refill`): the Clarabel data of
+    the perfect-matching Tanaka-Wang statement is refilled from the ``r`` blocks ``Gamma_ii``
+    instead of re-stated block by block (checked bit for bit against the statement's assembly
+    on the first model), and a diagnosis does not solve the same problem twice.  A sweep keeps
+    one per worker (`fuzzypdc.study.points`).
+    """
 
     _default_backend = "conic"
+
+    def __init__(
+        self,
+        n_rules: int,
+        n_states: int,
+        n_inputs: int,
+        *,
+        options: SynthesisOptions | None = None,
+        **kwargs,
+    ) -> None:
+        from fuzzypdc.synthesis._refill import FastSolver
+
+        super().__init__(n_rules, n_states, n_inputs, options=options, **kwargs)
+        self._solver = FastSolver(self._solver.conditions)
+        self._decay_solvers: dict = {}
+
+    def max_decay(self, A, B, *, bounds=None, tol=None) -> Design:
+        """Largest certified decay rate by bisection (see `synthesize`, ``"max-decay"``); the
+        solver of each ``(bounds, tol)`` is kept, so its back end is refilled too."""
+        from fuzzypdc.synthesis._refill import FastSolver
+
+        o = self.options
+        A, B = _check_model(A, B, o.n_rules, o.n_states, o.n_inputs)
+        changes = {}
+        if bounds is not None:
+            changes["max_decay_bounds"] = bounds
+        if tol is not None:
+            changes["tol"] = tol
+        if not changes:
+            return self._solver.max_decay(A, B)
+        key = (tuple(map(float, changes.get("max_decay_bounds", o.max_decay_bounds))),
+               float(changes.get("tol", o.tol)))  # fmt: skip
+        solver = self._decay_solvers.get(key)
+        if solver is None:
+            opts = SynthesisOptions.create(
+                o.n_rules, o.n_states, o.n_inputs, **{**_as_keywords(o), **changes}
+            )
+            solver = self._decay_solvers[key] = FastSolver(Conditions(opts))
+        return solver.max_decay(A, B)
 
 
 def certify(
