@@ -29,9 +29,6 @@ import numpy as np
 
 from fuzzypdc._validation import check_finite
 from fuzzypdc.errors import InvalidInputError, PathError, SolverError
-from fuzzypdc.robot.controllers.classical import ClassicalController
-from fuzzypdc.robot.controllers.pdc import PDCController
-from fuzzypdc.robot.metrics import tracking_metrics
 from fuzzypdc.robot.paths import (
     BezierCurve,
     CurveBatch,
@@ -42,7 +39,6 @@ from fuzzypdc.robot.paths import (
     constant_rate,
     sample_times,
 )
-from fuzzypdc.robot.simulation import DEFAULT_DT, simulate
 from fuzzypdc.robot.tracking import (
     check_box,
     premises,
@@ -488,7 +484,7 @@ def montecarlo_point(
     decay_rate: float = 0.0,
     zeta: float = 0.6,
     g: float = 0.1,
-    dt: float = DEFAULT_DT,
+    dt: float | None = None,
 ) -> dict:
     """A seeded batch of simulations over the family (sweep point ``"montecarlo"``).
 
@@ -524,8 +520,8 @@ def montecarlo_point(
         Decay rate imposed on the type-1 design.
     zeta, g : float
         Classical controller parameters (SPEC section 4).
-    dt : float  [s]
-        Integration step.
+    dt : float, optional  [s]
+        Integration step (default `fuzzypdc.robot.simulation.DEFAULT_DT`).
 
     Returns
     -------
@@ -547,6 +543,14 @@ def montecarlo_point(
         raise InvalidInputError(
             f"controller: expected 'classical' or 'type1' but found {controller!r}"
         )
+    # the simulation and the controllers load the compiled kernels (numba): imported here, so
+    # that a design sweep's workers never load them
+    from fuzzypdc.robot.controllers.classical import ClassicalController
+    from fuzzypdc.robot.controllers.pdc import PDCController
+    from fuzzypdc.robot.simulation import DEFAULT_DT, simulate
+
+    if dt is None:
+        dt = DEFAULT_DT
     n_paths = int(n_paths)
     if n_paths < 1:
         raise InvalidInputError(f"n_paths: expected an integer >= 1 but found {n_paths!r}")
@@ -717,6 +721,8 @@ def _n_solves(design: Design) -> int:
 
 
 def _monte_carlo_stats(result, model: TSModel, box: np.ndarray) -> dict:
+    from fuzzypdc.robot.metrics import tracking_metrics
+
     finite = result.finite
     metrics = tracking_metrics(result, box=box)
     z = premises(result.e, result)  # result.v_R, result.omega_R are (K, N) like e[..., 0]
