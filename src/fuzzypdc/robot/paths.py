@@ -997,10 +997,12 @@ class CurveBatch:
         s : ndarray, shape (..., N)
         durations : ndarray, shape (N,)  [s]
         """
-        v_R, omega_R, _ = _rates(
-            self.derivative(s, 1), self.derivative(s, 2), 1.0 / np.asarray(durations, float)
-        )
+        v_R, omega_R, _ = _rates_xy(*self._first_second(s), 1.0 / np.asarray(durations, float))
         return v_R, omega_R
+
+    def _first_second(self, s: np.ndarray):
+        """``B'_x, B'_y, B''_x, B''_y`` at ``s``: the values of `derivative` (orders 1, 2)."""
+        return (*_bezier_xy(self._hodographs[0], s), *_bezier_xy(self._hodographs[1], s))
 
     def rate_extremes(
         self,
@@ -1039,14 +1041,14 @@ class CurveBatch:
             return _rates(self.derivative(s, 1), self.derivative(s, 2), s_dot)[1]
 
         s_grid = np.linspace(0.0, 1.0, grid)
-        on_grid = self.rates(np.broadcast_to(s_grid[:, None], (grid, self.n_paths)), 1 / s_dot)
+        on_grid = self.rates(s_grid[:, None], 1 / s_dot)  # (grid, N): one s for every curve
         out = {}
         if independent:
             # every (quantity, path) lane is refined on its own, so the four extremes can share
             # the calls: B' and B'' once per step for v_R and omega_R together
 
             def both(s):
-                v, w, _ = _rates(self.derivative(s, 1), self.derivative(s, 2), s_dot)
+                v, w, _ = _rates_xy(*self._first_second(s), s_dot)
                 return np.concatenate([v[:2], w[2:]])
 
             v_grid, w_grid = on_grid
@@ -1257,13 +1259,44 @@ def _bezier(P: np.ndarray, s: np.ndarray) -> np.ndarray:
     The sum runs over the control points, so every product is elementwise on the whole batch
     (several times faster than a product with a stacked basis array).
     """
+    return np.stack(_bezier_xy(P, s), axis=-1)
+
+
+def _bezier_xy(P: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`_bezier` as its two coordinates, shape ``broadcast(s.shape, (N,))`` each.
+
+    ``s`` may be of shape ``(..., 1)`` for one ``s`` shared by every curve: the Bernstein
+    factors are then computed once per ``s`` (the same values as per curve).
+    """
     s = np.asarray(s, dtype=float)
     x = np.zeros(np.broadcast_shapes(s.shape, P.shape[:1]))
     y = np.zeros_like(x)
-    for i, b in enumerate(_bernstein_terms(P.shape[1] - 1, s)):
+    for i, b in enumerate(_bernstein_factors(P.shape[1] - 1, s)):
         x += b * P[:, i, 0]
         y += b * P[:, i, 1]
-    return np.stack([x, y], axis=-1)
+    return x, y
+
+
+def _bernstein_factors(k: int, s: np.ndarray) -> Iterator[np.ndarray]:
+    """The values of `_bernstein_terms` bit for bit, without its factors that are exactly 1.
+
+    ``C(k, i) s^i (1 - s)^(k - i)`` is ``(C(k, i) s^i) (1 - s)^(k - i)``; ``C(k, 0) = C(k, k) =
+    1``, ``s^0 = (1 - s)^0 = 1`` and a product by 1 is exact, so the end terms are
+    ``(1 - s)^k`` and ``s^k`` and the others keep the same two products (``x^1 = x``).
+    """
+    u = 1.0 - s
+    for i in range(k + 1):
+        if i == 0:
+            yield u if k == 1 else u**k
+        elif i == k:
+            yield s if k == 1 else s**k
+        else:
+            yield math.comb(k, i) * _power(s, i) * _power(u, k - i)
+
+
+def _power(a: np.ndarray, e: int) -> np.ndarray:
+    """``a**e`` (``a`` itself for ``e = 1``: ``x**1 = x`` exactly)."""
+    return a if e == 1 else a**e
 
 
 def _elevate(P: np.ndarray, degree: int) -> np.ndarray:
@@ -1285,6 +1318,15 @@ def _rates(
     """``v_R = |B'| s_dot``, ``omega_R = kappa v_R`` and ``kappa`` from ``B'``, ``B''`` (SPEC 2)."""
     speed = _speed(d1)
     kappa = _cross(d1, d2) / speed**3
+    v_R = speed * s_dot
+    return v_R, kappa * v_R, kappa
+
+
+def _rates_xy(d1x, d1y, d2x, d2y, s_dot):
+    """`_rates` from the coordinates of ``B'``, ``B''``, bit for bit: the sum over the last axis
+    of two entries is their one addition, the cross product the same two products."""
+    speed = np.sqrt(d1x * d1x + d1y * d1y)
+    kappa = (d1x * d2y - d1y * d2x) / speed**3
     v_R = speed * s_dot
     return v_R, kappa * v_R, kappa
 

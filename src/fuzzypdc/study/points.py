@@ -246,7 +246,7 @@ def family_ranges(x_range, y_range, *, n_samples: int = 5) -> FamilyRanges:
     points = np.array([(x, y) for x in xs for y in ys])
     batch = family_curves(points)
     n = batch.n_paths
-    s = np.broadcast_to(np.linspace(0.0, 1.0, _GRID_SAMPLES)[:, None], (_GRID_SAMPLES, n))
+    s = np.linspace(0.0, 1.0, _GRID_SAMPLES)[:, None]  # one s for every path
     durations = np.full(n, _FAMILY_DURATION)  # FixedDuration: s = t / T
     v, w = batch.rates(s, durations)  # (S, N)
     winners = {int(v.min(0).argmin()), int(v.max(0).argmax())}
