@@ -1,23 +1,33 @@
-"""The design sweep: batched premise bounds of the path family against one Reference per path.
+"""The design sweep: batched premise bounds and the refilled synthesis against the code before.
 
 The family of the ``design`` sweep point (``fuzzypdc.study.points``, SPEC section 7): path (a)
 with its start point in a box, ``n_samples = 5`` values per coordinate, so 25 sample paths per
-point.  The baseline is the code before issue 16 (reproduced here as ``per_reference_ranges``:
-a `Reference` per sample path, each checked for a cusp alone, then `Reference.summary` of the
-paths that attain an extreme); the figure is `family_ranges` (one `CurveBatch`, the cusp check
-settled by a proven speed bound, the exact extremes of those paths refined together).  Rows:
+point.  The baseline is the code before issue 16's sweep work: the premise bounds from one
+`Reference` per sample path (``per_reference_ranges``: each checked for a cusp alone, then
+`Reference.summary` of the paths that attain an extreme) and the synthesis by
+`fuzzypdc.synthesis.SynthesisProblem` on the conic back end (the statement re-evaluated in the
+affine algebra for every model, the diagnosis's repeated solve).  The figure is the ``design``
+point as it is: `family_ranges` (one `CurveBatch`) and `fuzzypdc.synthesis.FastSynthesis` (the
+conic data refilled, one solve per problem).  Rows:
 
 - premise bounds of one point, single process, over boxes of the example grid;
-- one design point (bounds, 16-rule model, one Clarabel solve via ``FastSynthesis``, certificate);
+- one design point (bounds, 16-rule model, synthesis, certificate), single process;
+- the CPU time of a design point by stage (bounds, model, conic data, Clarabel, certificate,
+  the rest of the point) over a sample of the grid, both codes;
+- the pool's overhead at 2 workers: a worker's imports, its first point (problem build, the
+  refill's plan and check), the engine alone (the built-in ``toy`` point over as many points:
+  transport, journal lines with fsync), the pool's cold start;
 - the sweep of ``examples/sweeps/design_grid.toml`` (``--quick``: its first 6 x 6 values) on a
-  local pool of 2 workers, points/s, both sweeps in the same run.
+  local pool of 2 workers, points/s, both sweeps in the same run after a warm-up of the pool's
+  forkserver (so that neither pays its start).
 
 Before anything is timed the batched bounds are checked equal (``==``, bit for bit) to the
-baseline's on every timed box; after the two sweeps their records are checked equal (all but
-``solve_time`` and ``built_problem``); a mismatch stops the run with exit code 2.  Each
-single-process figure is the median of repeated samples with its interquartile range; the ratio
-is baseline / figure (above 1: faster).  Timings from a loaded machine (``load_average`` above
-the core count) are not comparable: the machine's load average is recorded before and after.
+baseline's on every timed box, and the design records of both codes equal; after the two sweeps
+their records are checked equal (all but ``solve_time`` and ``built_problem``); a mismatch stops
+the run with exit code 2.  Each single-process figure is the median of repeated samples with its
+interquartile range; the ratio is baseline / figure (above 1: faster).  Timings from a loaded
+machine (``load_average`` above the core count) are not comparable: the machine's load average
+is recorded before and after.
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_sweep_design.py [--quick] [--out FILE]
 
@@ -27,9 +37,11 @@ writes ``benchmarks/results/sweep_design.json`` by default.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import pathlib
+import subprocess
 import sys
 import tempfile
 import time
@@ -42,6 +54,7 @@ from _harness import measure
 from fuzzypdc.robot.paths import CurveBatch
 from fuzzypdc.study import points
 from fuzzypdc.study.sweep import SweepSpec, run_sweep
+from fuzzypdc.synthesis import SynthesisProblem, _backends, _protocol, _refill
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "examples" / "sweeps" / "design_grid.toml"
@@ -77,14 +90,148 @@ def per_reference_ranges(x_range, y_range, *, n_samples: int = 5) -> points.Fami
     )
 
 
+_BASELINE_PROBLEMS: dict = {}
+
+
+def _baseline_problem(*, conditions, margin):
+    """What ``points._fast_problem`` returned before: the plain conic `SynthesisProblem`."""
+    key = (conditions, float(margin))
+    if key not in _BASELINE_PROBLEMS:
+        _BASELINE_PROBLEMS[key] = SynthesisProblem(
+            16, 3, 2, backend="conic", conditions=conditions, margin=margin, fallback=None
+        )
+    return _BASELINE_PROBLEMS[key]
+
+
 def baseline_design_point(**kwargs) -> dict:
-    """The ``design`` point with the baseline's premise bounds (a sweep point of this module)."""
-    batched = points.family_ranges
+    """The ``design`` point with the baseline's premise bounds and synthesis (a sweep point of
+    this module)."""
+    batched, fast = points.family_ranges, points._fast_problem
     points.family_ranges = per_reference_ranges
+    points._fast_problem = _baseline_problem
     try:
         return points.design_point(**kwargs)
     finally:
-        points.family_ranges = batched
+        points.family_ranges, points._fast_problem = batched, fast
+
+
+STAGES = ("bounds", "model", "conic data", "clarabel", "certificate", "rest of the point")
+
+
+@contextlib.contextmanager
+def stage_timer(acc: dict):
+    """CPU time (``time.process_time``) of each stage of the design points run inside, added to
+    ``acc`` by stage name; the outermost call of a stage is timed only."""
+    import clarabel
+
+    depth = dict.fromkeys(STAGES, 0)
+
+    def timed(stage, fn):
+        def wrapper(*args, **kwargs):
+            depth[stage] += 1
+            t0 = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                depth[stage] -= 1
+                if depth[stage] == 0:
+                    acc[stage] = acc.get(stage, 0.0) + time.process_time() - t0
+
+        return wrapper
+
+    solver_cls = clarabel.DefaultSolver
+
+    class Timed:
+        def __init__(self, *args):
+            self._solver = timed("clarabel", solver_cls)(*args)
+
+        def solve(self):
+            return timed("clarabel", self._solver.solve)()
+
+    here = sys.modules[__name__]
+    saved = [
+        (points, "family_ranges"),
+        (here, "per_reference_ranges"),
+        (points, "robot_ts_model_from_premises"),
+        (_protocol, "check"),
+        (_backends.ConicBackend, "data"),
+        (_refill.RefilledConic, "data"),
+        (clarabel, "DefaultSolver"),
+    ]
+    saved = [(obj, name, obj.__dict__.get(name, getattr(obj, name))) for obj, name in saved]
+    points.family_ranges = timed("bounds", points.family_ranges)
+    here.per_reference_ranges = timed("bounds", here.per_reference_ranges)
+    points.robot_ts_model_from_premises = timed("model", points.robot_ts_model_from_premises)
+    _protocol.check = timed("certificate", _protocol.check)
+    _backends.ConicBackend.data = timed("conic data", _backends.ConicBackend.data)
+    _refill.RefilledConic.data = timed("conic data", _refill.RefilledConic.data)
+    clarabel.DefaultSolver = Timed
+    try:
+        yield acc
+    finally:
+        for obj, name, value in saved:
+            setattr(obj, name, value)
+
+
+def stage_costs(fn, boxes, kw) -> dict:
+    """CPU ms per point of each stage of ``fn`` over ``boxes`` (one process)."""
+    acc: dict = {}
+    t0 = time.process_time()
+    with stage_timer(acc):
+        for x, y in boxes:
+            fn(x_half=x, y_half=y, **kw)
+    total = time.process_time() - t0
+    out = {k: acc.get(k, 0.0) * 1e3 / len(boxes) for k in STAGES[:-1]}
+    out["rest of the point"] = total * 1e3 / len(boxes) - sum(out.values())
+    out["total"] = total * 1e3 / len(boxes)
+    return out
+
+
+_FIRST_POINT = """
+import json, sys, time
+t0 = time.perf_counter()
+from fuzzypdc.study import points
+t1 = time.perf_counter()
+kw = json.loads(sys.argv[1])
+points.design_point(**kw)
+t2 = time.perf_counter()
+points.design_point(**kw)
+t3 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "first_point_s": t2 - t1, "next_point_s": t3 - t2}))
+"""
+
+
+def worker_costs(kw: dict, repeats: int) -> dict:
+    """A fresh process's import of the point module, its first and its second design point
+    (wall seconds, median of ``repeats`` processes)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run(
+            [sys.executable, "-c", _FIRST_POINT, json.dumps(kw)],
+            check=True,
+            capture_output=True,
+            text=True,
+            env=env,
+        )
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    return {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
+
+
+def engine_costs(grid: dict, tmp: pathlib.Path) -> dict:
+    """The sweep engine alone at 2 workers: the built-in ``toy`` point over as many points."""
+    sizes = [len(v) for v in grid.values()]
+    toy_grid = {"x": [i * 1e-3 for i in range(sizes[0])], "y": [i * 1e-3 for i in range(sizes[1])]}
+    out = {}
+    two = {"x": [0.0, 1e-3]}
+    # the first sweep starts the forkserver (cold), the second finds it (warm)
+    for label, g in (("cold, two points", two), ("warm, two points", two), ("grid", toy_grid)):
+        spec = SweepSpec(name="toy", point="toy", grid=g, fixed={})
+        res = run_sweep(spec, tmp / f"toy-{len(out)}.jsonl", n_workers=N_WORKERS, progress=False)
+        out[label] = {"points": res.n_points, "elapsed_s": res.elapsed}
+    grid_run, warm = out["grid"], out["warm, two points"]
+    per_point = (grid_run["elapsed_s"] - warm["elapsed_s"]) / (grid_run["points"] - 2)
+    return {**out, "engine_ms_per_point": per_point * 1e3}
 
 
 def _ms(stats: dict, per: float) -> dict:
@@ -194,9 +341,42 @@ def main(argv=None) -> int:
         }
     )
 
+    # where a point's CPU time goes, over every 4th point of the grid (both codes)
+    every = [(x, y) for x in xs for y in ys][::4]
+    stages = {
+        label: stage_costs(fn, every, kw)
+        for label, fn in (("figure", points.design_point), ("baseline", baseline_design_point))
+    }
+    rows.append(
+        {
+            "row": f"CPU per design point by stage ({len(every)} points of the grid)",
+            "unit": "CPU ms/point",
+            "figure": stages["figure"],
+            "baseline": stages["baseline"],
+            "ratio_baseline_over_figure": stages["baseline"]["total"] / stages["figure"]["total"],
+        }
+    )
+    # what a pool worker costs before its points: imports, first point (problem build)
+    workers = worker_costs({"x_half": boxes[0][0], "y_half": boxes[0][1], **kw}, repeats)
+
     # the sweeps, on a local pool of 2 workers each, baseline first
     sweeps = {}
     with tempfile.TemporaryDirectory() as tmp:
+        # the engine alone; its first sweep starts the forkserver, so both timed sweeps find it
+        engine = engine_costs(grid, pathlib.Path(tmp))
+        rows.append(
+            {
+                "row": f"pool overhead, {N_WORKERS} workers",
+                "unit": "s (engine: ms/point)",
+                "worker_import_s": workers["import_s"],
+                "worker_first_point_s": workers["first_point_s"],
+                "worker_next_point_s": workers["next_point_s"],
+                "pool_cold_start_s": engine["cold, two points"]["elapsed_s"],
+                "pool_warm_start_s": engine["warm, two points"]["elapsed_s"],
+                "engine_ms_per_point": engine["engine_ms_per_point"],
+                "engine": engine,
+            }
+        )
         for label, point in (
             ("baseline", "bench_sweep_design:baseline_design_point"),
             ("figure", "design"),
@@ -244,7 +424,19 @@ def main(argv=None) -> int:
             f"{b['median']:8.2f} [{b['q25']:.2f}, {b['q75']:.2f}] "
             f"{row['ratio_baseline_over_figure']:>8.2f}x"
         )
-    row = rows[2]
+    st = rows[2]
+    print(f"CPU ms per point by stage over {len(every)} points (figure / baseline):")
+    for key in (*STAGES, "total"):
+        print(f"  {key:<22} {st['figure'][key]:8.2f} {st['baseline'][key]:8.2f}")
+    ov = rows[3]
+    print(
+        f"pool: a worker imports in {ov['worker_import_s']:.2f} s, its first point "
+        f"{ov['worker_first_point_s'] * 1e3:.0f} ms (next {ov['worker_next_point_s'] * 1e3:.0f} "
+        f"ms); a 2-point toy sweep {ov['pool_cold_start_s']:.2f} s cold (forkserver start), "
+        f"{ov['pool_warm_start_s']:.2f} s warm; the engine alone "
+        f"{ov['engine_ms_per_point']:.2f} ms/point (toy point: transport, journal with fsync)"
+    )
+    row = rows[4]
     print(
         f"{row['row']:<42} {row['figure']['points_per_s']:13.2f} pts/s "
         f"{row['baseline']['points_per_s']:13.2f} pts/s "
