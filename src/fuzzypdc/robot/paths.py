@@ -1002,7 +1002,9 @@ class CurveBatch:
 
     def _first_second(self, s: np.ndarray):
         """``B'_x, B'_y, B''_x, B''_y`` at ``s``: the values of `derivative` (orders 1, 2)."""
-        return (*_bezier_xy(self._hodographs[0], s), *_bezier_xy(self._hodographs[1], s))
+        s = np.asarray(s, dtype=float)
+        u = 1.0 - s
+        return (*_bezier_xy(self._hodographs[0], s, u), *_bezier_xy(self._hodographs[1], s, u))
 
     def rate_extremes(
         self,
@@ -1262,29 +1264,37 @@ def _bezier(P: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.stack(_bezier_xy(P, s), axis=-1)
 
 
-def _bezier_xy(P: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _bezier_xy(
+    P: np.ndarray, s: np.ndarray, u: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """`_bezier` as its two coordinates, shape ``broadcast(s.shape, (N,))`` each.
 
     ``s`` may be of shape ``(..., 1)`` for one ``s`` shared by every curve: the Bernstein
-    factors are then computed once per ``s`` (the same values as per curve).
+    factors are then computed once per ``s`` (the same values as per curve).  ``u`` is
+    ``1 - s`` if already computed.  Each coordinate is ``0 + b_0 P_0 + b_1 P_1 + ...`` in that
+    order (the first sum as ``b_0 P_0 + 0``: addition commutes exactly).
     """
     s = np.asarray(s, dtype=float)
-    x = np.zeros(np.broadcast_shapes(s.shape, P.shape[:1]))
-    y = np.zeros_like(x)
-    for i, b in enumerate(_bernstein_factors(P.shape[1] - 1, s)):
-        x += b * P[:, i, 0]
-        y += b * P[:, i, 1]
+    x = y = None
+    for i, b in enumerate(_bernstein_factors(P.shape[1] - 1, s, u)):
+        if x is None:
+            x = b * P[:, i, 0] + 0.0
+            y = b * P[:, i, 1] + 0.0
+        else:
+            x += b * P[:, i, 0]
+            y += b * P[:, i, 1]
     return x, y
 
 
-def _bernstein_factors(k: int, s: np.ndarray) -> Iterator[np.ndarray]:
+def _bernstein_factors(k: int, s: np.ndarray, u: np.ndarray | None = None) -> Iterator[np.ndarray]:
     """The values of `_bernstein_terms` bit for bit, without its factors that are exactly 1.
 
     ``C(k, i) s^i (1 - s)^(k - i)`` is ``(C(k, i) s^i) (1 - s)^(k - i)``; ``C(k, 0) = C(k, k) =
     1``, ``s^0 = (1 - s)^0 = 1`` and a product by 1 is exact, so the end terms are
-    ``(1 - s)^k`` and ``s^k`` and the others keep the same two products (``x^1 = x``).
+    ``(1 - s)^k`` and ``s^k`` and the others keep the same two products (``x^1 = x``).  ``u``
+    is ``1 - s`` if already computed.
     """
-    u = 1.0 - s
+    u = 1.0 - s if u is None else u
     for i in range(k + 1):
         if i == 0:
             yield u if k == 1 else u**k
@@ -1393,10 +1403,13 @@ def _batched_extreme(
         cand = np.where(rank < own[:, None, :], cand, cand[:, :1])
     lo = s_grid[np.clip(cand - 1, 0, grid - 1)]
     hi = s_grid[np.clip(cand + 1, 0, grid - 1)]
+    half = cand.shape[1]
     for _ in range(_GOLDEN_ITERATIONS):
-        c = hi - _GOLDEN * (hi - lo)
-        d = lo + _GOLDEN * (hi - lo)
-        f_c, f_d = np.split(sign * f(np.concatenate([c, d], axis=1)), 2, axis=1)
+        step = _GOLDEN * (hi - lo)
+        c = hi - step
+        d = lo + step
+        f_cd = sign * f(np.concatenate([c, d], axis=1))
+        f_c, f_d = f_cd[:, :half], f_cd[:, half:]
         left = f_c < f_d
         hi = np.where(left, d, hi)
         lo = np.where(left, lo, c)
