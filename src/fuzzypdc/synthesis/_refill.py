@@ -24,6 +24,8 @@ Both leave every answer bit for bit the one of `fuzzypdc.synthesis._protocol.Sol
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from fuzzypdc.synthesis._affine import bmat
@@ -42,7 +44,7 @@ class FastSolver(Solver):
 
     def __init__(self, conditions: Conditions) -> None:
         super().__init__(conditions)
-        self._memo: dict | None = None
+        self._local = threading.local()  # the memo of the verdict under way, per thread
 
     def _backend(self, kind: str, scaled, key):
         if kind != "conic" or (kind, key) in self._backends:
@@ -54,16 +56,17 @@ class FastSolver(Solver):
 
     def solve(self, A, B, alpha: float, *, fallback: bool = True, diagnose: bool | None = None):
         """`Solver.solve`; the solves nested in it (the diagnosis) are each done once."""
-        if self._memo is None:  # a verdict starts: A, B are fixed until it returns
-            self._memo = {}
+        memo = getattr(self._local, "memo", None)
+        if memo is None:  # a verdict starts: A, B are fixed until it returns
+            self._local.memo = {}
             try:
                 return super().solve(A, B, alpha, fallback=fallback, diagnose=diagnose)
             finally:
-                self._memo = None
+                self._local.memo = None
         key = (float(alpha), bool(fallback), diagnose)
-        if key not in self._memo:
-            self._memo[key] = super().solve(A, B, alpha, fallback=fallback, diagnose=diagnose)
-        return self._memo[key]
+        if key not in memo:
+            memo[key] = super().solve(A, B, alpha, fallback=fallback, diagnose=diagnose)
+        return memo[key]
 
 
 def refillable(statement) -> bool:
