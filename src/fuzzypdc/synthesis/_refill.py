@@ -104,7 +104,13 @@ class RefilledConic(ConicBackend):
         self.verified = False
         self.refilled = 0
         self.assembled = 0
-        self._plan = self._make_plan() if self.refill else None
+        self._plan = None
+        if self.refill:
+            try:
+                self._plan = self._make_plan()
+            except (AttributeError, IndexError, KeyError, TypeError, ValueError):
+                # the statement or the back end changed shape: keep the statement's assembly
+                self._plan = None
         if self._plan is None:
             self.refill = False
 
