@@ -620,7 +620,7 @@ def _run_points(
             new_records[record["id"]] = record
             bar.update(record["status"] == "ok")
 
-        backend = _make_backend(scheduler, n_workers, retries)
+        backend = _make_backend(scheduler, n_workers, retries, preload=fn.__module__)
         try:
             _execute(backend, fn, spec.fixed, todo, emit, retries=retries)
         except BaseException:
@@ -1489,7 +1489,7 @@ class _WorkerLost(Exception):
 
 
 class _PoolBackend:
-    def __init__(self, n_workers: int | None) -> None:
+    def __init__(self, n_workers: int | None, *, preload: str | None = None) -> None:
         self.n_workers = n_workers or os.cpu_count() or 1
         self.window = 2 * self.n_workers
         # Never fork: the parent runs threads (tqdm, Dask clients).  forkserver has spawn's
@@ -1497,6 +1497,13 @@ class _PoolBackend:
         methods = multiprocessing.get_all_start_methods()
         method = "forkserver" if "forkserver" in methods else "spawn"
         self._ctx = multiprocessing.get_context(method)
+        if method == "forkserver" and preload and preload != "__main__":
+            # The forkserver imports the point's module once, when it starts (the first pool
+            # of this process), and every worker forked from it has it: otherwise each worker
+            # of each pool imports it (and numpy, scipy, ...) itself.  Python 3.11 does not
+            # preload "__main__" by default as documented (its main path is never passed);
+            # it stays first in the list for versions that do.
+            self._ctx.set_forkserver_preload(["__main__", preload])
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
@@ -1622,9 +1629,11 @@ class _DaskBackend:
             self._cluster.close()
 
 
-def _make_backend(scheduler: str | None, n_workers: int | None, retries: int):
+def _make_backend(
+    scheduler: str | None, n_workers: int | None, retries: int, *, preload: str | None = None
+):
     if scheduler is None:
-        return _PoolBackend(n_workers)
+        return _PoolBackend(n_workers, preload=preload)
     return _DaskBackend(scheduler, n_workers, retries)
 
 
