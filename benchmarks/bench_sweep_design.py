@@ -218,6 +218,49 @@ def worker_costs(kw: dict, repeats: int) -> dict:
     return {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
 
 
+_FRESH = """
+import json, pathlib, sys, time
+
+t0 = time.perf_counter()
+sys.path.insert(0, sys.argv[5])
+from fuzzypdc.study.sweep import SweepSpec, run_sweep
+
+
+def main():
+    spec = SweepSpec(
+        name="fresh", point=sys.argv[1], grid=json.loads(sys.argv[2]), fixed=json.loads(sys.argv[3])
+    )
+    res = run_sweep(spec, pathlib.Path(sys.argv[4]), n_workers=2, progress=False)
+    print(json.dumps({"points": res.n_points, "failed": res.n_failed, "elapsed_s": res.elapsed,
+                      "points_per_s": res.points_per_second,
+                      "process_s": time.perf_counter() - t0}))
+
+
+if __name__ == "__main__":
+    main()
+"""
+
+
+def fresh_sweep(point: str, grid: dict, fixed: dict, tmp: pathlib.Path) -> dict:
+    """The sweep from a fresh interpreter, as ``fuzzypdc sweep`` runs it: its imports, the
+    pool's forkserver and workers started for it; ``process_s`` is from the interpreter's
+    first line to the end (points/s of `run_sweep` as everywhere)."""
+    script = tmp / "fresh_sweep.py"
+    script.write_text(_FRESH)
+    out = tmp / f"fresh-{point.replace(':', '-')}.jsonl"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    t0 = time.perf_counter()
+    run = subprocess.run(
+        [sys.executable, str(script), point, json.dumps(grid), json.dumps(fixed), str(out),
+         str(pathlib.Path(__file__).resolve().parent)],
+        check=True, capture_output=True, text=True, env=env,
+    )  # fmt: skip
+    doc = json.loads(run.stdout.strip().splitlines()[-1])
+    doc["wall_s"] = time.perf_counter() - t0
+    doc["records"] = _records(out)
+    return doc
+
+
 def engine_costs(grid: dict, tmp: pathlib.Path) -> dict:
     """The sweep engine alone at 2 workers: the built-in ``toy`` point over as many points."""
     sizes = [len(v) for v in grid.values()]
@@ -394,9 +437,22 @@ def main(argv=None) -> int:
                 "load_average_after": list(os.getloadavg()),
                 "records": _records(out),
             }
+        # and each from a fresh interpreter, as `fuzzypdc sweep` runs it (imports included)
+        fresh = {
+            label: fresh_sweep(point, grid, fixed, pathlib.Path(tmp))
+            for label, point in (
+                ("baseline", "bench_sweep_design:baseline_design_point"),
+                ("figure", "design"),
+            )
+        }
     if sweeps["figure"]["records"] != sweeps["baseline"]["records"]:
         print("sweep: batched and per-reference records differ")
         return 2
+    if any(f["records"] != sweeps["figure"]["records"] or f["failed"] for f in fresh.values()):
+        print("fresh-process sweeps: records differ or points failed")
+        return 2
+    for f in fresh.values():
+        del f["records"]
     n_points = sweeps["figure"]["points"]
     for s in sweeps.values():
         del s["records"]
@@ -411,6 +467,19 @@ def main(argv=None) -> int:
             ),
             "target": TARGET_POINTS_PER_S,
             "met": sweeps["figure"]["points_per_s"] >= TARGET_POINTS_PER_S,
+        }
+    )
+    rows.append(
+        {
+            "row": f"design sweep from a fresh process, {n_points} points, {N_WORKERS} workers",
+            "unit": "points/s",
+            "figure": fresh["figure"],
+            "baseline": fresh["baseline"],
+            "ratio_baseline_over_figure": (
+                fresh["baseline"]["process_s"] / fresh["figure"]["process_s"]
+            ),
+            "target": TARGET_POINTS_PER_S,
+            "met": fresh["figure"]["points_per_s"] >= TARGET_POINTS_PER_S,
         }
     )
 
@@ -442,10 +511,20 @@ def main(argv=None) -> int:
         f"{row['baseline']['points_per_s']:13.2f} pts/s "
         f"{row['ratio_baseline_over_figure']:>8.2f}x"
     )
+    row = rows[5]
+    print(
+        f"{'from a fresh process (as fuzzypdc sweep)':<42} "
+        f"{row['figure']['points_per_s']:13.2f} pts/s "
+        f"{row['baseline']['points_per_s']:13.2f} pts/s "
+        f"{row['ratio_baseline_over_figure']:>8.2f}x  (whole process "
+        f"{row['figure']['process_s']:.1f} s / {row['baseline']['process_s']:.1f} s)"
+    )
     est = rows[1]["cpu_bound_points_per_s"]
     print(
         f"single-process times: ms per point, median [q25, q75]; median solve_time {solve:.1f} ms;"
-        f" target {TARGET_POINTS_PER_S:g} points/s: {'met' if row['met'] else 'not met'}"
+        f" target {TARGET_POINTS_PER_S:g} points/s: "
+        f"{'met' if rows[4]['met'] else 'not met'} in the pool, "
+        f"{'met' if rows[5]['met'] else 'not met'} from a fresh process"
     )
     print(
         f"CPU time per design point {cpu['figure'] * 1e3:.1f} ms (baseline "
