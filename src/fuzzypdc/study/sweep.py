@@ -540,6 +540,8 @@ def run_sweep(
     out_path = Path(out_path)
     _check_run_options(scheduler, n_workers, resume, force, retries, max_points, wait)
     _check_out_path(out_path)
+    if scheduler is None:
+        _start_forkserver(_point_module(spec.point))
     lock = _OutputLock(out_path, wait=wait, on_wait=_say if progress else _quiet)
     try:
         with lock:
@@ -1497,7 +1499,7 @@ class _PoolBackend:
         methods = multiprocessing.get_all_start_methods()
         method = "forkserver" if "forkserver" in methods else "spawn"
         self._ctx = multiprocessing.get_context(method)
-        if method == "forkserver" and preload and preload != "__main__":
+        if method == "forkserver" and _preloadable(preload):
             # The forkserver imports the point's module once, when it starts (the first pool
             # of this process), and every worker forked from it has it: otherwise each worker
             # of each pool imports it (and numpy, scipy, ...) itself.  Python 3.11 does not
@@ -1627,6 +1629,37 @@ class _DaskBackend:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+def _point_module(point: str) -> str | None:
+    """The module of a point function, without importing it (None when unknown)."""
+    if ":" in point:
+        return point.partition(":")[0]
+    if point in _REGISTRY:
+        return getattr(_REGISTRY[point], "__module__", None)
+    return _POINT_PROVIDERS.get(point)
+
+
+def _start_forkserver(module: str | None) -> None:
+    """Start the pool's forkserver now, preloading ``module`` (see `_PoolBackend`).
+
+    The forkserver imports the point's module while this process resolves the point and
+    prepares the output (both import it; at the same time, not one after the other).  Nothing
+    happens where there is no forkserver, or when this process already started it.
+    """
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return
+    from multiprocessing import forkserver
+
+    if _preloadable(module):
+        multiprocessing.get_context("forkserver").set_forkserver_preload(["__main__", module])
+    forkserver.ensure_running()
+
+
+def _preloadable(module: str | None) -> bool:
+    """Only the package's own point modules are preloaded: the forkserver survives a failed
+    import of a preloaded module only for ImportError, and a user's module is the user's."""
+    return bool(module) and (module == "fuzzypdc" or module.startswith("fuzzypdc."))
 
 
 def _make_backend(
