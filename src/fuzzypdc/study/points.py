@@ -381,9 +381,9 @@ def design_point(
         Also return ``F`` (16, 2, 3) and ``P`` (3, 3) of a design that has them.
     backend : {"cvxpy", "fast"}
         ``"cvxpy"``: the cached parameterised cvxpy problem, with the SCS fallback;
-        ``"fast"``: `fuzzypdc.synthesis.FastSynthesis`, the same LMIs assembled once and solved
-        by Clarabel directly (no fallback: an inaccurate answer is recorded as such). Both
-        certify the answer with the same numpy check.
+        ``"fast"``: `fuzzypdc.synthesis.FastSynthesis`, the same LMIs solved by Clarabel
+        directly, their conic data refilled for each model (no fallback: an inaccurate answer
+        is recorded as such). Both certify the answer with the same numpy check.
 
     Returns
     -------
