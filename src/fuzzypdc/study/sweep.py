@@ -540,6 +540,8 @@ def run_sweep(
     out_path = Path(out_path)
     _check_run_options(scheduler, n_workers, resume, force, retries, max_points, wait)
     _check_out_path(out_path)
+    if scheduler is None:
+        _start_forkserver(_point_module(spec.point))
     lock = _OutputLock(out_path, wait=wait, on_wait=_say if progress else _quiet)
     try:
         with lock:
@@ -620,7 +622,7 @@ def _run_points(
             new_records[record["id"]] = record
             bar.update(record["status"] == "ok")
 
-        backend = _make_backend(scheduler, n_workers, retries)
+        backend = _make_backend(scheduler, n_workers, retries, preload=fn.__module__)
         try:
             _execute(backend, fn, spec.fixed, todo, emit, retries=retries)
         except BaseException:
@@ -1489,7 +1491,7 @@ class _WorkerLost(Exception):
 
 
 class _PoolBackend:
-    def __init__(self, n_workers: int | None) -> None:
+    def __init__(self, n_workers: int | None, *, preload: str | None = None) -> None:
         self.n_workers = n_workers or os.cpu_count() or 1
         self.window = 2 * self.n_workers
         # Never fork: the parent runs threads (tqdm, Dask clients).  forkserver has spawn's
@@ -1497,6 +1499,13 @@ class _PoolBackend:
         methods = multiprocessing.get_all_start_methods()
         method = "forkserver" if "forkserver" in methods else "spawn"
         self._ctx = multiprocessing.get_context(method)
+        if method == "forkserver" and _preloadable(preload):
+            # The forkserver imports the point's module once, when it starts (the first pool
+            # of this process), and every worker forked from it has it: otherwise each worker
+            # of each pool imports it (and numpy, scipy, ...) itself.  Python 3.11 does not
+            # preload "__main__" by default as documented (its main path is never passed);
+            # it stays first in the list for versions that do.
+            self._ctx.set_forkserver_preload(["__main__", preload])
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
@@ -1622,9 +1631,42 @@ class _DaskBackend:
             self._cluster.close()
 
 
-def _make_backend(scheduler: str | None, n_workers: int | None, retries: int):
+def _point_module(point: str) -> str | None:
+    """The module of a point function, without importing it (None when unknown)."""
+    if ":" in point:
+        return point.partition(":")[0]
+    if point in _REGISTRY:
+        return getattr(_REGISTRY[point], "__module__", None)
+    return _POINT_PROVIDERS.get(point)
+
+
+def _start_forkserver(module: str | None) -> None:
+    """Start the pool's forkserver now, preloading ``module`` (see `_PoolBackend`).
+
+    The forkserver imports the point's module while this process resolves the point and
+    prepares the output (both import it; at the same time, not one after the other).  Nothing
+    happens where there is no forkserver, or when this process already started it.
+    """
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return
+    from multiprocessing import forkserver
+
+    if _preloadable(module):
+        multiprocessing.get_context("forkserver").set_forkserver_preload(["__main__", module])
+    forkserver.ensure_running()
+
+
+def _preloadable(module: str | None) -> bool:
+    """Only the package's own point modules are preloaded: the forkserver survives a failed
+    import of a preloaded module only for ImportError, and a user's module is the user's."""
+    return bool(module) and (module == "fuzzypdc" or module.startswith("fuzzypdc."))
+
+
+def _make_backend(
+    scheduler: str | None, n_workers: int | None, retries: int, *, preload: str | None = None
+):
     if scheduler is None:
-        return _PoolBackend(n_workers)
+        return _PoolBackend(n_workers, preload=preload)
     return _DaskBackend(scheduler, n_workers, retries)
 
 
