@@ -44,14 +44,45 @@ def controller_color(name: str, index: int = 0) -> str:
 
 
 def save_figure(fig: Figure, stem, *, formats=("png", "svg"), dpi: int = 110) -> list:
-    """Save ``fig`` as ``stem.png`` and ``stem.svg``; return the paths written."""
+    """Save ``fig`` as ``stem.png`` and ``stem.svg``; return the paths written.
+
+    Each file is ``savefig(..., dpi=dpi, bbox_inches="tight")``, but the layout and the tight
+    box are computed once, on the first format's renderer, instead of once per format: the
+    formats then show the same crop of the same layout, and each is drawn once.
+    """
     from pathlib import Path
 
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_svg import FigureCanvasSVG
+
     stem = Path(stem)
+    canvases = {"png": FigureCanvasAgg, "svg": FigureCanvasSVG}
+    first = canvases.get(formats[0]) if formats else None
+    bbox, engine = "tight", fig.get_layout_engine()
+    if first is not None:
+        # what `savefig` does before it prints: the layout (a draw without rendering) at the
+        # saved dpi, then the tight box padded by ``savefig.pad_inches``
+        import matplotlib as mpl
+
+        original, canvas0, dpi0 = fig.canvas, None, fig.dpi
+        try:
+            canvas0 = first(fig)
+            fig.set_dpi(dpi)
+            renderer = canvas0.get_renderer() if first is FigureCanvasAgg else None
+            if renderer is not None:
+                with renderer._draw_disabled():
+                    fig.draw(renderer)
+                pad = mpl.rcParams["savefig.pad_inches"]
+                bbox = fig.get_tightbbox(renderer).padded(pad)
+        finally:
+            fig.set_dpi(dpi0)
+            fig.set_canvas(original)
+        if bbox != "tight" and engine is not None:
+            fig.set_layout_engine("none")  # laid out above: every format keeps that layout
     out = []
     for fmt in formats:
         path = stem.with_suffix("." + fmt)
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+        fig.savefig(path, dpi=dpi, bbox_inches=bbox)
         out.append(path)
     return out
 
@@ -279,8 +310,6 @@ def animate_robots(results: dict, sample, path, *, n_frames: int = 40, fps: int 
     path : path-like
         Where to write the GIF.
     """
-    from matplotlib.animation import FuncAnimation, PillowWriter
-
     # no constrained layout: it would be re-solved on every frame
     fig = Figure(figsize=(5.5, 4.6))
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.92)
@@ -324,7 +353,46 @@ def animate_robots(results: dict, sample, path, *, n_frames: int = 40, fps: int 
         qR = first.q_R[k, 0]
         ref_dot.set_data([qR[0]], [qR[1]])
         title.set_text(f"t = {first.t[k]:.2f} s")
-        return trails + heads + arrows + [ref_dot, title]
 
-    anim = FuncAnimation(fig, update, frames=frames, blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=72)
+    # What changes from frame to frame, in the order a full draw paints it (z-order, then
+    # insertion): the moving lines (z 2), the title (z 3), then the legend above them (z 5).
+    # The rest (axes, grid, reference, spines, labels) is painted once and restored per frame:
+    # the same pixels as a full draw of each frame (spines, z 2.5, never meet the moving
+    # lines: the limits are padded), at a fraction of its cost.
+    moving = []
+    for trail, head, arrow in zip(trails, heads, arrows):
+        moving += [trail, head, arrow]
+    moving += [ref_dot, title, ax.get_legend()]
+    _write_gif(fig, moving, update, frames, path, fps=fps, dpi=72)
+
+
+def _write_gif(fig, moving, update, frames, path, *, fps: int, dpi: int) -> None:
+    """Frames ``update(k)`` of ``fig`` as a GIF, drawing only the ``moving`` artists per frame.
+
+    The frames are those `matplotlib.animation.PillowWriter` would grab from a
+    `~matplotlib.animation.FuncAnimation` (``dpi``, RGB unless transparent, ``1000 / fps`` ms
+    each, looping), written by Pillow the same way.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    canvas = FigureCanvasAgg(fig)
+    fig.set_dpi(dpi)
+    for artist in moving:
+        artist.set_animated(True)
+    update(frames[0])
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    images = []
+    for k in frames:
+        update(k)
+        canvas.restore_region(background)
+        for artist in moving:
+            fig.draw_artist(artist)
+        im = Image.frombuffer(
+            "RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1
+        ).copy()
+        images.append(im if im.getextrema()[3][0] < 255 else im.convert("RGB"))
+    images[0].save(
+        str(path), save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+    )
