@@ -23,6 +23,9 @@ class ReportFolder:
 
     def __init__(self, path):
         self.path = Path(path)
+        #: Report parts already rendered (`fuzzypdc.report.sections.render_ready`): part name
+        #: to its list of `fuzzypdc.report.html.Section`.
+        self.rendered: dict = {}
 
     def figure(self, fig, stem: str, caption: str) -> Figure:
         """Save a matplotlib figure as ``stem.png`` and ``stem.svg``; return its `Figure`."""

@@ -99,6 +99,7 @@ def compute_study(
     *,
     progress: Callable[[str], None] | None = None,
     background: bool = False,
+    ready: Callable[[StudyResult], None] | None = None,
 ) -> StudyResult:
     """Compute every section of the study of ``config``.
 
@@ -118,6 +119,11 @@ def compute_study(
         history-free.  False (the default) computes everything here, in order.  ``fuzzypdc
         run`` sets it; a script that does needs the ``if __name__ == "__main__":`` guard of
         `multiprocessing` (the worker imports the main module).
+    ready : callable, optional, keyword-only
+        Called once with the study without its comparison (``comparison=None``) when every
+        other section is computed, before this process waits for the worker's part of the
+        comparison: ``fuzzypdc run`` renders those sections' figures meanwhile.  The sections
+        are the same objects as in the returned study.
 
     Returns
     -------
@@ -131,10 +137,10 @@ def compute_study(
     done = progress or (lambda label: None)
     setup = study_setup(config)
     with _Background(config, enabled=background) as jobs:
-        return _compute(config, setup, done, jobs)
+        return _compute(config, setup, done, jobs, ready)
 
 
-def _compute(config: dict, setup: StudySetup, done, jobs: _Background) -> StudyResult:
+def _compute(config: dict, setup: StudySetup, done, jobs: _Background, ready=None) -> StudyResult:
     """The sections in order; ``jobs`` holds the parts computed in a worker (or None)."""
     reference = reference_section(config, setup)
     done("reference")
@@ -152,9 +158,8 @@ def _compute(config: dict, setup: StudySetup, done, jobs: _Background) -> StudyR
         config, setup, study_controllers(config, type1=type1, type2=type2), type2=type2
     )
     done("certification")
-    computed = () if jobs.comparison is None else ((jobs.compared, jobs.comparison),)
-    comparison = comparison_section(config, setup, computed=computed)
-    done("comparison")
+    # the checks do not depend on the comparison: computed before it, so that ``ready`` can
+    # render every other section while this process waits for the worker's comparison part
     checks = checks_section(
         config,
         setup,
@@ -164,6 +169,25 @@ def _compute(config: dict, setup: StudySetup, done, jobs: _Background) -> StudyR
         tracking=tracking,
         premise_noise=premise_noise,
     )
+    partial = StudyResult(
+        config=config,
+        setup=setup,
+        reference=reference,
+        type1=type1,
+        type2=type2,
+        tracking=tracking,
+        comparison=None,
+        checks=checks,
+        premise_noise=premise_noise,
+        certification=certification,
+    )
+    computed = () if jobs.comparison is None else ((jobs.compared, jobs.comparison),)
+    comparison = comparison_section(
+        config, setup, computed=computed, waiting=None if ready is None else lambda: ready(partial)
+    )
+    if ready is not None and comparison is None:
+        ready(partial)
+    done("comparison")
     done("checks")
     return StudyResult(
         config=config,

@@ -347,12 +347,15 @@ def comparison_part(config: dict, names) -> ComparisonResult:
     )
 
 
-def comparison_section(config: dict, setup: StudySetup, *, computed=()) -> SuiteResult | None:
+def comparison_section(
+    config: dict, setup: StudySetup, *, computed=(), waiting=None
+) -> SuiteResult | None:
     """Run the configured baselines on ``[comparison] scenarios`` (None when there is none).
 
     ``computed``: pairs ``(names, part)`` of `comparison_part` results (or futures of them,
     waited for after the other names are compared here) computed elsewhere; the parts are
-    merged.
+    merged.  ``waiting``: called (without arguments) once the names computed here are done,
+    before the futures are waited for.
     """
     from fuzzypdc.study.compare import merge_comparisons
 
@@ -363,6 +366,8 @@ def comparison_section(config: dict, setup: StudySetup, *, computed=()) -> Suite
     have = {n for part_names, _ in computed for n in part_names}
     rest = [n for n in names if n not in have]
     parts = [comparison_part(config, rest)] if rest else []
+    if waiting is not None:
+        waiting()
     parts += [p.result() if hasattr(p, "result") else p for _, p in computed]
     result = parts[0] if len(parts) == 1 else merge_comparisons(parts, names)
     tuned = _shipped_tuning(names) if cfg["tuned"] else None

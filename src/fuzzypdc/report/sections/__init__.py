@@ -19,38 +19,76 @@ from fuzzypdc.report.sections.type1 import type1_report
 from fuzzypdc.report.sections.type2 import type2_report
 from fuzzypdc.study.runner import StudyResult
 
-__all__ = ["render_sections"]
+__all__ = ["render_sections", "render_ready"]
+
+#: The report's parts in page order (keys of `ReportFolder.rendered`).
+PARTS = (
+    "reference",
+    "type1",
+    "type2",
+    "premise_noise",
+    "tracking",
+    "certification",
+    "comparison",
+    "checks",
+)
 
 
 def render_sections(study: StudyResult, folder: ReportFolder) -> list:
     """The report's sections in order, their figures and tables written into ``folder``.
 
+    Parts already rendered into ``folder`` (`render_ready`, from the same study's sections)
+    are taken as they are.
+
     Returns
     -------
     list of fuzzypdc.report.html.Section
     """
+    for part in PARTS:
+        _render(part, study, folder)
+    return [s for part in PARTS for s in folder.rendered[part]]
+
+
+def render_ready(study: StudyResult, folder: ReportFolder) -> None:
+    """Render every part but the comparison into ``folder`` (kept in ``folder.rendered``).
+
+    `fuzzypdc.study.runner.compute_study` calls it (``ready``) while the worker process still
+    compares controllers; `render_sections` then renders the comparison alone.
+    """
+    for part in PARTS:
+        if part != "comparison":
+            _render(part, study, folder)
+
+
+def _render(part: str, study: StudyResult, folder: ReportFolder) -> None:
+    """Render one part of the report into ``folder.rendered[part]`` unless already there."""
+    if part in folder.rendered:
+        return
     context = study_context(study.config, study.setup)
-    sections = [reference_report(study.reference, folder, context, study.setup.reference.curve)]
-    if study.type1 is not None:
-        sections.append(type1_report(study.type1, study.config, folder))
-    if study.type2 is not None:
-        sections.extend(type2_report(study.type2, study.setup, folder, context))
-    if study.premise_noise is not None:
-        sections.append(premise_noise_report(study.premise_noise, folder))
-    animation = bool(study.config["report"]["animation"])
-    sections.append(
-        tracking_report(
-            study.tracking,
-            study.setup,
-            folder,
-            context,
-            animation=animation,
-            certification=study.certification,
-        )
-    )
-    if study.certification is not None:
-        sections.append(certification_report(study.certification, folder))
-    if study.comparison is not None:
-        sections.append(comparison_report(study.comparison, folder))
-    sections.append(checks_report(study.checks, folder, context, box=study.config["type1"]["box"]))
-    return sections
+    out: list = []
+    if part == "reference":
+        out = [reference_report(study.reference, folder, context, study.setup.reference.curve)]
+    elif part == "type1" and study.type1 is not None:
+        out = [type1_report(study.type1, study.config, folder)]
+    elif part == "type2" and study.type2 is not None:
+        out = list(type2_report(study.type2, study.setup, folder, context))
+    elif part == "premise_noise" and study.premise_noise is not None:
+        out = [premise_noise_report(study.premise_noise, folder)]
+    elif part == "tracking":
+        out = [
+            tracking_report(
+                study.tracking,
+                study.setup,
+                folder,
+                context,
+                animation=bool(study.config["report"]["animation"]),
+                certification=study.certification,
+            )
+        ]
+    elif part == "certification" and study.certification is not None:
+        out = [certification_report(study.certification, folder)]
+    elif part == "comparison" and study.comparison is not None:
+        out = [comparison_report(study.comparison, folder)]
+    elif part == "checks":
+        out = [checks_report(study.checks, folder, context, box=study.config["type1"]["box"])]
+    folder.rendered[part] = out
