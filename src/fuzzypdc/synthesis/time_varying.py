@@ -179,22 +179,36 @@ def _region(pb: TimeGridProblem, P, nodes, xform: bool, bmat=None) -> list:
     return fams
 
 
-def tv_analysis_families(pb: TimeGridProblem, P, alpha, *, imposed: bool = False) -> list:
-    """Every block ``<= 0`` of the time-varying analysis, in the algebra of ``P``.
+def _closed_loops(pb: TimeGridProblem) -> tuple[np.ndarray, np.ndarray]:
+    """``G^0_i = A^k_i - B^k_i K_k`` and ``G^1_i = A^k_i - B^k_i K_{k+1}``, each (N, r, n, n)."""
+    N, r = pb.n_intervals, pb.n_rules
+    G0 = np.empty(pb.A.shape)
+    G1 = np.empty(pb.A.shape)
+    for k in range(N):
+        for i in range(r):
+            G0[k, i] = pb.A[k, i] - pb.B[k, i] @ pb.K[k]
+            G1[k, i] = pb.A[k, i] - pb.B[k, i] @ pb.K[k + 1]
+    return G0, G1
 
-    Parameters
-    ----------
-    pb : TimeGridProblem
-        With node gains ``K``.
-    P : sequence of (n, n)
-        ``P_k`` per node (one when ``pb.common``): numpy, cvxpy or `Affine`.
-    alpha : float or cvxpy parameter  [1/s]
-    imposed : bool
-        Also the normalisation of a homogeneous problem (imposed, not certified).
+
+def _interval_blocks(pb: TimeGridProblem, P, alpha) -> tuple[list, list, list]:
+    """The ``L00``, ``L11``, ``L01`` blocks of every interval and rule, in that order.
+
+    The same expressions in every algebra; numpy values and the conic back end's `Affine`
+    variables (one term each, not ``common``) take a batched path that computes every block's
+    entries at once, in the same operations and order as the generic loop (so the same numbers:
+    the conic data of the 500-interval LQR problem is built in a fraction of the time).
     """
-    n = pb.n_states
-    nodes = sorted({pb.node(k) for k in range(pb.n_intervals + 1)})
-    fams = [_Fam("P_k>0", True, [((k,), -P[k]) for k in nodes])]
+    from fuzzypdc.synthesis._affine import Affine
+
+    if all(isinstance(p, np.ndarray) for p in P) and np.ndim(alpha) == 0:
+        return _interval_blocks_numpy(pb, P, float(alpha))
+    if (
+        not pb.common
+        and np.ndim(alpha) == 0
+        and all(isinstance(p, Affine) and len(p.terms) == 1 and not p.const.any() for p in P)
+    ):
+        return _interval_blocks_affine(pb, P, float(alpha))
     b00, b11, b01 = [], [], []
     for k in range(pb.n_intervals):
         Pa, Pb = P[pb.node(k)], P[pb.node(k + 1)]
@@ -212,6 +226,96 @@ def tv_analysis_families(pb: TimeGridProblem, P, alpha, *, imposed: bool = False
             b00.append(((k, i), L00))
             b11.append(((k, i), L11))
             b01.append(((k, i), L01))
+    return b00, b11, b01
+
+
+def _indexed(pb: TimeGridProblem, *stacks) -> list:
+    """``[((k, i), stack[k, i]), ...]`` for each ``(N, r, ...)`` stack, in interval-rule order."""
+    keys = [(k, i) for k in range(pb.n_intervals) for i in range(pb.n_rules)]
+    return [list(zip(keys, st.reshape(len(keys), *st.shape[2:]))) for st in stacks]
+
+
+def _interval_blocks_numpy(pb: TimeGridProblem, P, alpha: float):
+    """`_interval_blocks` of numpy ``P_k`` (the certificate), batched."""
+    G0, G1 = _closed_loops(pb)
+    Pn = np.stack([np.asarray(P[pb.node(k)], dtype=float) for k in range(pb.n_intervals + 1)])
+    Pa, Pb = Pn[:-1, None], Pn[1:, None]  # (N, 1, n, n)
+    S00, S11 = Pa @ G0, Pb @ G1
+    S01 = Pa @ G1 + Pb @ G0
+    t = (0, 1, 3, 2)
+    L00 = S00 + S00.transpose(t) + (2.0 * alpha) * Pa
+    L11 = S11 + S11.transpose(t) + (2.0 * alpha) * Pb
+    L01 = S01 + S01.transpose(t) + (2.0 * alpha) * (Pa + Pb)
+    if not pb.common:
+        D = (1.0 / pb.dt)[:, None, None, None] * (Pb - Pa)
+        L00, L11, L01 = L00 + D, L11 + D, L01 + 2.0 * D
+    return _indexed(pb, L00, L11, L01)
+
+
+def _interval_blocks_affine(pb: TimeGridProblem, P, alpha: float):
+    """`_interval_blocks` of `Affine` ``P_k`` (the conic back end), batched.
+
+    Each ``P_k`` is one variable ``sum_s x_s E_s`` (``E`` its ``(n, n, size)`` basis), so every
+    block is ``C_a . x_a + C_b . x_b`` over the interval's two node variables; the coefficient
+    tensors are computed for all intervals and rules at once, with the generic loop's
+    operations in its order (`Affine` arithmetic), and wrapped as `Affine` blocks.
+    """
+    from fuzzypdc.synthesis._affine import Affine
+
+    N, r, n = pb.n_intervals, pb.n_rules, pb.n_states
+    G0, G1 = _closed_loops(pb)
+    var = [next(iter(P[k].terms)) for k in range(N + 1)]
+    E = np.stack([P[k].terms[var[k]] for k in range(N + 1)])  # (N + 1, n, n, size)
+    Ea, Eb = E[:-1, None], E[1:, None]  # (N, 1, n, n, size)
+
+    def right(C, G):
+        # Affine @ G: (p, b, s) x (b, q) -> (p, q, s) for every interval and rule
+        return np.einsum("kipbs,kibq->kipqs", np.broadcast_to(C, (N, r) + C.shape[2:]), G)
+
+    def he(C):
+        return C + C.transpose(0, 1, 3, 2, 4)
+
+    two_a = 2.0 * alpha
+    # L00 = S00 + S00' + 2 alpha Pa + D, S00 = Pa G0; L11 likewise; L01 = S01 + S01' + ...
+    L00_a = he(right(Ea, G0)) + two_a * Ea
+    L11_b = he(right(Eb, G1)) + two_a * Eb
+    L01_a = he(right(Ea, G1)) + two_a * Ea
+    L01_b = he(right(Eb, G0)) + two_a * Eb
+    # D = (1 / dt) (Pb - Pa): terms {b: s E_b, a: s (-E_a)}
+    sc = (1.0 / pb.dt)[:, None, None, None, None]
+    D_b, D_a = sc * Eb, sc * (-Ea)  # (N, 1, n, n, size)
+    L00_a = L00_a + D_a
+    L11_b = L11_b + D_b
+    L01_a, L01_b = L01_a + 2.0 * D_a, L01_b + 2.0 * D_b
+    zero = np.zeros((n, n))
+    b00, b11, b01 = [], [], []
+    for k in range(N):
+        a, b = var[k], var[k + 1]
+        db, da = D_b[k, 0], D_a[k, 0]
+        for i in range(r):
+            b00.append(((k, i), Affine(zero, {a: L00_a[k, i], b: db})))
+            b11.append(((k, i), Affine(zero, {b: L11_b[k, i], a: da})))
+            b01.append(((k, i), Affine(zero, {a: L01_a[k, i], b: L01_b[k, i]})))
+    return b00, b11, b01
+
+
+def tv_analysis_families(pb: TimeGridProblem, P, alpha, *, imposed: bool = False) -> list:
+    """Every block ``<= 0`` of the time-varying analysis, in the algebra of ``P``.
+
+    Parameters
+    ----------
+    pb : TimeGridProblem
+        With node gains ``K``.
+    P : sequence of (n, n)
+        ``P_k`` per node (one when ``pb.common``): numpy, cvxpy or `Affine`.
+    alpha : float or cvxpy parameter  [1/s]
+    imposed : bool
+        Also the normalisation of a homogeneous problem (imposed, not certified).
+    """
+    n = pb.n_states
+    nodes = sorted({pb.node(k) for k in range(pb.n_intervals + 1)})
+    fams = [_Fam("P_k>0", True, [((k,), -P[k]) for k in nodes])]
+    b00, b11, b01 = _interval_blocks(pb, P, alpha)
     fams += [_Fam("L00", True, b00), _Fam("L11", True, b11), _Fam("L01", False, b01)]
     fams += _region(pb, P, nodes, xform=False)
     if imposed and pb.homogeneous:
