@@ -16,6 +16,10 @@ string and flag except the timings (the keys in `IGNORED`): a difference stops t
 Timings from a loaded machine (``load_average`` above the core count) are not comparable.
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_default_run.py [--quick] [--out FILE]
+        [--baseline-src OTHER/src]
+
+``--baseline-src`` also times ``fuzzypdc run`` of another checkout (main, say) right after this
+one's, and compares the two ``results.json`` (timings aside): the row "baseline checkout".
 
 ``--quick`` skips the ``fuzzypdc run`` row and the warm-up (about 3 minutes instead of 5 on two
 free cores).  Writes ``benchmarks/results/default_run.json`` by default.
@@ -77,9 +81,9 @@ print(json.dumps({"import": t_import, "study": t_end - t_start, "sections": sect
 """
 
 
-def _env() -> dict:
+def _env(src: pathlib.Path = SRC) -> dict:
     env = dict(os.environ)
-    env["PYTHONPATH"] = str(SRC) + os.pathsep + env.get("PYTHONPATH", "")
+    env["PYTHONPATH"] = str(src) + os.pathsep + env.get("PYTHONPATH", "")
     return env
 
 
@@ -101,12 +105,12 @@ def study_run(out: pathlib.Path, *, background: bool) -> dict:
     return doc
 
 
-def command_run(out: pathlib.Path) -> float:
-    """Wall time [s] of ``python -m fuzzypdc.cli run --out OUT --quiet --force``."""
+def command_run(out: pathlib.Path, src: pathlib.Path = SRC) -> float:
+    """Wall time [s] of ``python -m fuzzypdc.cli run --out OUT --quiet --force`` on ``src``."""
     t0 = time.perf_counter()
     subprocess.run(
         [sys.executable, "-m", "fuzzypdc.cli", "run", "--out", str(out), "--quiet", "--force"],
-        env=_env(),
+        env=_env(src),
         check=True,
         capture_output=True,
     )
@@ -154,6 +158,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="no command row, no warm-up")
     ap.add_argument("--out", type=pathlib.Path, default=OUT, help="JSON file to write")
+    ap.add_argument(
+        "--baseline-src",
+        type=pathlib.Path,
+        default=None,
+        help="the src folder of another checkout (e.g. main): its fuzzypdc run is timed right "
+        "after this one's, and the two results.json are compared (timings aside)",
+    )
     args = ap.parse_args(argv)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="bench_default_run_"))
     load_start = list(os.getloadavg())
@@ -171,6 +182,12 @@ def main(argv=None) -> int:
             print("\n".join(diff[:40]))
             return 2
         command = None if args.quick else command_run(tmp / "command")
+        other, other_diff = None, None
+        if args.baseline_src is not None and command is not None:
+            other = command_run(tmp / "baseline", args.baseline_src.resolve())
+            mine = json.loads((tmp / "command" / "results.json").read_text())
+            theirs = json.loads((tmp / "baseline" / "results.json").read_text())
+            other_diff = differences(theirs, mine)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     rows = []
@@ -202,6 +219,14 @@ def main(argv=None) -> int:
     if command is not None:
         met = "met" if command <= TARGET_S else "not met"
         print(f"fuzzypdc run --quiet: {command:.1f} s (target <= {TARGET_S:g} s: {met})")
+    if other is not None:
+        print(
+            f"fuzzypdc run --quiet of {args.baseline_src}: {other:.1f} s "
+            f"(ratio {other / command:.2f}); results.json "
+            + ("identical, timings aside" if not other_diff else f"differ in {len(other_diff)}")
+        )
+        if other_diff:
+            print("\n".join(other_diff[:40]))
     print("results.json: identical to the in-order study, timings aside")
     info = machine()
     info["load_average_start"] = load_start
@@ -216,6 +241,9 @@ def main(argv=None) -> int:
         "rows": rows,
         "import_floor_s": floor,
         "command_s": command,
+        "baseline_src": None if args.baseline_src is None else str(args.baseline_src),
+        "baseline_command_s": other,
+        "baseline_differences": other_diff,
         "target_s": TARGET_S,
         "target_met": None if command is None else command <= TARGET_S,
         "machine": info,
