@@ -68,6 +68,23 @@ def mark(self, label):
     marks.append((label, time.perf_counter()))
     return step(self, label)
 rs._Progress.step = mark
+# CPU seconds of the worker process, read from /proc before the pool is shut down (the worker
+# is the forkserver's child: its time never reaches this process's rusage)
+from fuzzypdc.study import runner
+worker_cpu = []
+exit_ = runner._Background.__exit__
+def count(self, *exc):
+    import os
+    tick = os.sysconf("SC_CLK_TCK")
+    for proc in (getattr(self._pool, "_processes", None) or {}).values():
+        try:
+            with open(f"/proc/{proc.pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            worker_cpu.append((int(fields[11]) + int(fields[12])) / tick)
+        except OSError:
+            pass
+    return exit_(self, *exc)
+runner._Background.__exit__ = count
 t_import = time.perf_counter() - t0
 config = load_config()
 t_start = time.perf_counter()
@@ -77,7 +94,10 @@ sections, prev = {}, t_start
 for label, t in marks:
     sections[label] = t - prev
     prev = t
-print(json.dumps({"import": t_import, "study": t_end - t_start, "sections": sections}))
+import resource
+ru = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"import": t_import, "study": t_end - t_start, "sections": sections,
+                  "cpu_main": ru.ru_utime + ru.ru_stime, "cpu_worker": sum(worker_cpu)}))
 """
 
 
@@ -87,12 +107,12 @@ def _env(src: pathlib.Path = SRC) -> dict:
     return env
 
 
-def study_run(out: pathlib.Path, *, background: bool) -> dict:
-    """One study in a fresh process: total and per-section wall times [s]."""
+def study_run(out: pathlib.Path, *, background: bool, src: pathlib.Path = SRC) -> dict:
+    """One study in a fresh process: total and per-section wall times [s], CPU seconds."""
     t0 = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, "-c", _CHILD, str(out), "1" if background else "0"],
-        env=_env(),
+        env=_env(src),
         capture_output=True,
         text=True,
         check=False,
@@ -182,12 +202,16 @@ def main(argv=None) -> int:
             print("\n".join(diff[:40]))
             return 2
         command = None if args.quick else command_run(tmp / "command")
-        other, other_diff = None, None
-        if args.baseline_src is not None and command is not None:
-            other = command_run(tmp / "baseline", args.baseline_src.resolve())
-            mine = json.loads((tmp / "command" / "results.json").read_text())
-            theirs = json.loads((tmp / "baseline" / "results.json").read_text())
-            other_diff = differences(theirs, mine)
+        other, other_diff, other_study = None, None, None
+        if args.baseline_src is not None:
+            other_study = study_run(
+                tmp / "baseline_study", background=True, src=args.baseline_src.resolve()
+            )
+        if args.baseline_src is not None:
+            if command is not None:
+                other = command_run(tmp / "baseline", args.baseline_src.resolve())
+            theirs = json.loads((tmp / "baseline_study" / "results.json").read_text())
+            other_diff = differences(theirs, new)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     rows = []
@@ -210,6 +234,28 @@ def main(argv=None) -> int:
             "ratio": base["process_wall"] / fast["process_wall"],
         }
     )
+    rows.append(
+        {
+            "row": "CPU: this process + the worker",
+            "figure_s": fast["cpu_main"] + fast["cpu_worker"],
+            "baseline_s": base["cpu_main"],
+            "ratio": base["cpu_main"] / (fast["cpu_main"] + fast["cpu_worker"]),
+            "main_s": fast["cpu_main"],
+            "worker_s": fast["cpu_worker"],
+        }
+    )
+    if other_study is not None:
+        for label, key in (
+            ("wall, baseline checkout", "process_wall"),
+            ("CPU, baseline checkout", None),
+        ):
+            mine = fast[key] if key else fast["cpu_main"] + fast["cpu_worker"]
+            theirs = (
+                other_study[key] if key else other_study["cpu_main"] + other_study["cpu_worker"]
+            )
+            rows.append(
+                {"row": label, "figure_s": mine, "baseline_s": theirs, "ratio": theirs / mine}
+            )
     head = f"{'row':<36} {'background [s]':>15} {'in order [s]':>13} {'ratio':>7}"
     print(head)
     print("-" * len(head))
@@ -222,11 +268,14 @@ def main(argv=None) -> int:
     if other is not None:
         print(
             f"fuzzypdc run --quiet of {args.baseline_src}: {other:.1f} s "
-            f"(ratio {other / command:.2f}); results.json "
+            f"(ratio {other / command:.2f})"
+        )
+    if other_diff is not None:
+        print(
+            f"results.json of {args.baseline_src}: "
             + ("identical, timings aside" if not other_diff else f"differ in {len(other_diff)}")
         )
-        if other_diff:
-            print("\n".join(other_diff[:40]))
+        print("\n".join(other_diff[:40]))
     print("results.json: identical to the in-order study, timings aside")
     info = machine()
     info["load_average_start"] = load_start
