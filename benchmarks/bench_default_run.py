@@ -16,6 +16,10 @@ string and flag except the timings (the keys in `IGNORED`): a difference stops t
 Timings from a loaded machine (``load_average`` above the core count) are not comparable.
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_default_run.py [--quick] [--out FILE]
+        [--baseline-src OTHER/src]
+
+``--baseline-src`` also times ``fuzzypdc run`` of another checkout (main, say) right after this
+one's, and compares the two ``results.json`` (timings aside): the row "baseline checkout".
 
 ``--quick`` skips the ``fuzzypdc run`` row and the warm-up (about 3 minutes instead of 5 on two
 free cores).  Writes ``benchmarks/results/default_run.json`` by default.
@@ -64,6 +68,23 @@ def mark(self, label):
     marks.append((label, time.perf_counter()))
     return step(self, label)
 rs._Progress.step = mark
+# CPU seconds of the worker process, read from /proc before the pool is shut down (the worker
+# is the forkserver's child: its time never reaches this process's rusage)
+from fuzzypdc.study import runner
+worker_cpu = []
+exit_ = runner._Background.__exit__
+def count(self, *exc):
+    import os
+    tick = os.sysconf("SC_CLK_TCK")
+    for proc in (getattr(self._pool, "_processes", None) or {}).values():
+        try:
+            with open(f"/proc/{proc.pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            worker_cpu.append((int(fields[11]) + int(fields[12])) / tick)
+        except OSError:
+            pass
+    return exit_(self, *exc)
+runner._Background.__exit__ = count
 t_import = time.perf_counter() - t0
 config = load_config()
 t_start = time.perf_counter()
@@ -73,22 +94,25 @@ sections, prev = {}, t_start
 for label, t in marks:
     sections[label] = t - prev
     prev = t
-print(json.dumps({"import": t_import, "study": t_end - t_start, "sections": sections}))
+import resource
+ru = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"import": t_import, "study": t_end - t_start, "sections": sections,
+                  "cpu_main": ru.ru_utime + ru.ru_stime, "cpu_worker": sum(worker_cpu)}))
 """
 
 
-def _env() -> dict:
+def _env(src: pathlib.Path = SRC) -> dict:
     env = dict(os.environ)
-    env["PYTHONPATH"] = str(SRC) + os.pathsep + env.get("PYTHONPATH", "")
+    env["PYTHONPATH"] = str(src) + os.pathsep + env.get("PYTHONPATH", "")
     return env
 
 
-def study_run(out: pathlib.Path, *, background: bool) -> dict:
-    """One study in a fresh process: total and per-section wall times [s]."""
+def study_run(out: pathlib.Path, *, background: bool, src: pathlib.Path = SRC) -> dict:
+    """One study in a fresh process: total and per-section wall times [s], CPU seconds."""
     t0 = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, "-c", _CHILD, str(out), "1" if background else "0"],
-        env=_env(),
+        env=_env(src),
         capture_output=True,
         text=True,
         check=False,
@@ -101,12 +125,12 @@ def study_run(out: pathlib.Path, *, background: bool) -> dict:
     return doc
 
 
-def command_run(out: pathlib.Path) -> float:
-    """Wall time [s] of ``python -m fuzzypdc.cli run --out OUT --quiet --force``."""
+def command_run(out: pathlib.Path, src: pathlib.Path = SRC) -> float:
+    """Wall time [s] of ``python -m fuzzypdc.cli run --out OUT --quiet --force`` on ``src``."""
     t0 = time.perf_counter()
     subprocess.run(
         [sys.executable, "-m", "fuzzypdc.cli", "run", "--out", str(out), "--quiet", "--force"],
-        env=_env(),
+        env=_env(src),
         check=True,
         capture_output=True,
     )
@@ -154,6 +178,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="no command row, no warm-up")
     ap.add_argument("--out", type=pathlib.Path, default=OUT, help="JSON file to write")
+    ap.add_argument(
+        "--baseline-src",
+        type=pathlib.Path,
+        default=None,
+        help="the src folder of another checkout (e.g. main): its fuzzypdc run is timed right "
+        "after this one's, and the two results.json are compared (timings aside)",
+    )
     args = ap.parse_args(argv)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="bench_default_run_"))
     load_start = list(os.getloadavg())
@@ -171,6 +202,16 @@ def main(argv=None) -> int:
             print("\n".join(diff[:40]))
             return 2
         command = None if args.quick else command_run(tmp / "command")
+        other, other_diff, other_study = None, None, None
+        if args.baseline_src is not None:
+            other_study = study_run(
+                tmp / "baseline_study", background=True, src=args.baseline_src.resolve()
+            )
+        if args.baseline_src is not None:
+            if command is not None:
+                other = command_run(tmp / "baseline", args.baseline_src.resolve())
+            theirs = json.loads((tmp / "baseline_study" / "results.json").read_text())
+            other_diff = differences(theirs, new)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     rows = []
@@ -193,6 +234,28 @@ def main(argv=None) -> int:
             "ratio": base["process_wall"] / fast["process_wall"],
         }
     )
+    rows.append(
+        {
+            "row": "CPU: this process + the worker",
+            "figure_s": fast["cpu_main"] + fast["cpu_worker"],
+            "baseline_s": base["cpu_main"],
+            "ratio": base["cpu_main"] / (fast["cpu_main"] + fast["cpu_worker"]),
+            "main_s": fast["cpu_main"],
+            "worker_s": fast["cpu_worker"],
+        }
+    )
+    if other_study is not None:
+        for label, key in (
+            ("wall, baseline checkout", "process_wall"),
+            ("CPU, baseline checkout", None),
+        ):
+            mine = fast[key] if key else fast["cpu_main"] + fast["cpu_worker"]
+            theirs = (
+                other_study[key] if key else other_study["cpu_main"] + other_study["cpu_worker"]
+            )
+            rows.append(
+                {"row": label, "figure_s": mine, "baseline_s": theirs, "ratio": theirs / mine}
+            )
     head = f"{'row':<36} {'background [s]':>15} {'in order [s]':>13} {'ratio':>7}"
     print(head)
     print("-" * len(head))
@@ -202,6 +265,17 @@ def main(argv=None) -> int:
     if command is not None:
         met = "met" if command <= TARGET_S else "not met"
         print(f"fuzzypdc run --quiet: {command:.1f} s (target <= {TARGET_S:g} s: {met})")
+    if other is not None:
+        print(
+            f"fuzzypdc run --quiet of {args.baseline_src}: {other:.1f} s "
+            f"(ratio {other / command:.2f})"
+        )
+    if other_diff is not None:
+        print(
+            f"results.json of {args.baseline_src}: "
+            + ("identical, timings aside" if not other_diff else f"differ in {len(other_diff)}")
+        )
+        print("\n".join(other_diff[:40]))
     print("results.json: identical to the in-order study, timings aside")
     info = machine()
     info["load_average_start"] = load_start
@@ -216,6 +290,9 @@ def main(argv=None) -> int:
         "rows": rows,
         "import_floor_s": floor,
         "command_s": command,
+        "baseline_src": None if args.baseline_src is None else str(args.baseline_src),
+        "baseline_command_s": other,
+        "baseline_differences": other_diff,
         "target_s": TARGET_S,
         "target_met": None if command is None else command <= TARGET_S,
         "machine": info,
