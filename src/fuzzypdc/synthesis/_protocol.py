@@ -20,6 +20,13 @@ The same protocol runs for every front end (`synthesize`, `SynthesisProblem`,
 Every solve is fresh (`fuzzypdc.synthesis._backends`), so the verdict of a problem does not
 depend on what was solved before.
 
+Given gains met independently with many blocks (a gain table along a path: every plant rule
+with every gain, `by_cuts`) go through constraint generation first (`Solver._solve_by_cuts`):
+steps 2 to 5 on a subset of the gains, the answer's ``P`` checked on every block, the worst
+violated gains added; a proof for a subset is a proof for the whole, a ``P`` that passes the
+whole check is certified, and a round that ends undetermined hands the whole problem to the
+steps above.
+
 Fixed gains (`Conditions.gains`, `fuzzypdc.synthesis.certify_gains`) run the same protocol; the
 design's ``F`` is the given gains exactly (never ``M X^{-1}`` rounded back), and a gain bound
 ``max_gain`` that the given gains break is decided before any solve: ``"infeasible"``, proven by
@@ -90,18 +97,44 @@ def scaling_vector(options, A: np.ndarray, B: np.ndarray) -> np.ndarray | None:
     return None if np.allclose(D, 1.0) else D.copy()
 
 
+#: Constraint generation (`Solver._solve_by_cuts`) for fixed gains met independently with more
+#: blocks than this; it starts from `CUT_START` controller rules and adds the `CUT_ADD` worst
+#: ones per round, at most `CUT_ROUNDS` rounds.
+CUT_MIN_BLOCKS = 1024
+CUT_START = 8
+CUT_ADD = 16
+CUT_ROUNDS = 12
+
+
+def by_cuts(c: Conditions) -> bool:
+    """Whether `Solver.solve` takes ``c`` by constraint generation: given gains met
+    independently (every plant rule with every gain, e.g. a gain table along a path) with more
+    than `CUT_MIN_BLOCKS` blocks, and no family that couples the gains (the gain bound is
+    decided before any solve)."""
+    o = c.options
+    return (
+        c.fixed_gains
+        and c.matching == "independent"
+        and c.n_plant_rules * o.n_rules > CUT_MIN_BLOCKS
+        and o.objective in ("feasibility", "guaranteed-cost")
+    )
+
+
 class Solver:
     """Runs the protocol for one `Conditions`, keeping a back end per scaling.
 
     Parameters
     ----------
     conditions : Conditions
+    cuts : bool
+        Solve by constraint generation where `by_cuts` allows it (default True).
     """
 
-    def __init__(self, conditions: Conditions) -> None:
+    def __init__(self, conditions: Conditions, *, cuts: bool = True) -> None:
         self.conditions = conditions
         self._backends: dict = {}
         self.build_time = 0.0
+        self.cuts = cuts  # constraint generation where `by_cuts` allows it
 
     # -- back ends ---------------------------------------------------------------------------
 
@@ -129,6 +162,10 @@ class Solver:
             broken = self._gain_bound_broken(c)
             if broken is not None:
                 return self._done(broken, [], 0.0, t0, None)
+        if self.cuts and by_cuts(c):
+            design = self._solve_by_cuts(c, A, B, rate, diagnose, t0)
+            if design is not None:
+                return design
         D = scaling_vector(o, A, B)
         key = None if D is None else tuple(D.tolist())
         As, Bs, cs = (A, B, c) if D is None else _scale(c, A, B, D)
@@ -155,6 +192,76 @@ class Solver:
         elif design is None:
             design = self._undetermined(c, trial.attempts, trial.certificate)
         return self._done(design, trial.attempts, trial.solve_time, t0, D)
+
+    def _solve_by_cuts(self, c: Conditions, A, B, rate: float, diagnose, t0) -> Design | None:
+        """Constraint generation for fixed gains met independently (`by_cuts`).
+
+        The problem is solved for a subset ``J`` of the controller rules (every plant rule
+        with each gain of ``J``: a subset of the blocks, at the same margin), and the answer's
+        ``P`` is checked by the certificate on *every* block.  A proof of infeasibility for the
+        subset is one for the whole (its blocks are among the whole's); a ``P`` that passes the
+        whole check is certified, and with a cost it is also optimal for the whole (the
+        subset's optimum bounds the whole's from below).  Otherwise the `CUT_ADD` rules with
+        the worst violated blocks join ``J`` and the subset is solved again, a fresh solve each
+        round: the sequence depends on the problem alone.  None (the caller solves the whole
+        problem) when a round ends undetermined or `CUT_ROUNDS` rounds did not settle it.
+        """
+        o = c.options
+        r_c = o.n_rules
+        J = sorted({int(j) for j in np.linspace(0, r_c - 1, CUT_START).round()})
+        attempts: list = []
+        solve_time = 0.0
+        for _ in range(CUT_ROUNDS):
+            sub = Conditions(
+                replace(o, n_rules=len(J), diagnose=False),
+                c.n_plant_rules,
+                matching="independent",
+                gains=c.gains[J],
+            )
+            d = Solver(sub, cuts=False).solve(A, B, rate, fallback=False, diagnose=False)
+            attempts += list(d.attempts)
+            solve_time += d.solve_time
+            self.build_time += d.build_time
+            if d.status == INFEASIBLE:
+                design = self._infeasible(c, attempts)
+                note = (
+                    f" (proven for {len(J)} of the {r_c} controller rules, whose blocks are "
+                    "among these conditions')"
+                )
+                at = design.message.find("; try")
+                design = replace(design, message=design.message[:at] + note + design.message[at:])
+                if o.diagnose if diagnose is None else diagnose:
+                    design = self._diagnose(design, A, B)
+                return self._done(design, attempts, solve_time, t0, None)
+            if not d.certified:
+                return None
+            cert = check(c, A, B, c.gains, d.P)
+            if cert.passed:
+                design = replace(
+                    d,
+                    message=(
+                        f"certified by constraint generation ({len(J)} of {r_c} controller "
+                        f"rules solved, every block checked): {cert.message}"
+                    ),
+                    conditions=c.name(),
+                    options=o,
+                    F=c.gains.copy(),
+                    certificate=cert,
+                    cost_bound=cert.cost_bound,
+                    problem=c,
+                    details={**d.details, "cut_rules": len(J)},
+                )
+                return self._done(design, attempts, solve_time, t0, None)
+            worst: dict = {}
+            for chk in cert.blocks:
+                bad = chk.lambda_max > (-chk.scale * cert.rel_tol if chk.strict else 0.0)
+                for idx, lam, b in zip(chk.indices, chk.lambda_max, bad):
+                    if b and len(idx) == 2 and idx[1] not in J:
+                        worst[idx[1]] = max(worst.get(idx[1], -np.inf), float(lam))
+            if not worst:
+                return None
+            J = sorted(J + sorted(worst, key=lambda j: (-worst[j], j))[:CUT_ADD])
+        return None
 
     def _certify(self, c: Conditions, A, B, ans, D, margin):
         """``(design or None, certificate or None)`` of a returned point, on the original model."""
