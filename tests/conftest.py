@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +26,32 @@ LONG_FILES = (
     "test_parametric_it2.py",
     "test_sweep_points.py",
 )
+
+
+def pytest_configure(config):
+    """In the pytest-xdist controller: compile the numba kernels once, before the workers start.
+
+    Without this, each worker (and each example or CLI script that a test runs) compiles the
+    kernels it meets before another process has put them in numba's disk cache: on a fresh
+    clone the same kernels were compiled several times over, tens of seconds each.  Two
+    processes compile one half each (`_numba_warmup.PARTS`); with a warm cache they only load.
+    """
+    if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):
+        return
+    script = Path(__file__).with_name("_numba_warmup.py")
+    procs = [
+        subprocess.Popen(
+            [sys.executable, str(script), str(k)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        for k in range(2)
+    ]
+    for proc in procs:
+        out, _ = proc.communicate()
+        if proc.returncode:  # the tests that use the kernel will show the error themselves
+            print(f"numba warm-up failed (exit {proc.returncode}):\n{out}", file=sys.stderr)
 
 
 def pytest_collection_modifyitems(session, config, items):
