@@ -3,8 +3,9 @@
 300 random T-S problems (2 to 4 states, 1 to 2 inputs, 2 to 8 rules), badly scaled by a random
 change of state and input units (entries spanning about 1e-3 to 1e3), each at decay rates within
 1 % of its certified edge, are solved in shuffled order through the conic back end and through
-cvxpy.  Both must give the same verdict, every certified answer must pass the public
-certificate, and a problem solved again after the others gives the same numbers.
+cvxpy, one problem object per size and condition family (so that a solve follows solves of
+other models on the same object).  Both must give the same verdict, every certified answer must
+pass the public certificate, and a problem solved again after the others gives the same numbers.
 
 The fallback solver and the diagnosis of infeasible problems are switched off here
 (``fallback=None``, ``diagnose=False``): both are shared by the back ends and would only add run
@@ -75,17 +76,30 @@ def cases():
     return out
 
 
+def _key(model, conditions):
+    """Problems of one size and condition family share one `SynthesisProblem`."""
+    return model.B.shape, conditions
+
+
 def _solve_all(cases, backend: str, order):
+    """Each case solved in ``order``; one `SynthesisProblem` per size and condition family.
+
+    A problem object is reused for every model of its size (the vertex matrices are parameters
+    of the cvxpy problem, compiled once), so each solve follows solves of other models on the
+    same object as well as on others: a verdict that depended on that history would differ
+    from the other back end's.
+    """
     problems: dict = {}
     out = {}
     for k in order:
         seed, model, conditions, alpha = cases[k]
-        if seed not in problems:
+        key = _key(model, conditions)
+        if key not in problems:
             r, n, m = model.B.shape
-            problems[seed] = SynthesisProblem(
+            problems[key] = SynthesisProblem(
                 r, n, m, conditions=conditions, backend=backend, fallback=None, diagnose=False
             )
-        out[k] = problems[seed].solve(model.A, model.B, decay_rate=alpha)
+        out[k] = problems[key].solve(model.A, model.B, decay_rate=alpha)
     return out, problems
 
 
@@ -112,7 +126,7 @@ def test_both_back_ends_give_the_same_verdict_in_any_order(cases):
     # history: the same problem solved again, after all the others, gives the same numbers
     for k in rng.choice(len(cases), size=20, replace=False):
         seed, model, conditions, alpha = cases[k]
-        again = conic_problems[seed].solve(model.A, model.B, decay_rate=alpha)
+        again = conic_problems[_key(model, conditions)].solve(model.A, model.B, decay_rate=alpha)
         assert again.status == conic[k].status
         if again.certified:
             np.testing.assert_array_equal(again.F, conic[k].F)
