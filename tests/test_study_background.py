@@ -14,7 +14,15 @@ from fuzzypdc.study.runner import _Background, compute_study
 from fuzzypdc.study.setup import study_setup
 
 #: Keys of results.json that hold timings.
-TIMING_KEYS = {"elapsed_seconds", "elapsed_s", "elapsed", "timings"}
+TIMING_KEYS = {
+    "elapsed_seconds",
+    "elapsed_s",
+    "elapsed",
+    "timings",
+    "total_time",  # a design's solver times [s]
+    "build_time",
+    "solve_time",
+}
 
 
 def _strip(doc):
@@ -28,8 +36,10 @@ def _strip(doc):
 @pytest.fixture(scope="module")
 def small_config():
     config = load_config(None)
-    # lqr is compared in the worker, classical here: the parts are merged
-    config["controllers"]["names"] = ["classical", "lqr"]
+    # type1 is compared in the worker (one of `WORKER_COMPARISON`), classical here: the parts
+    # are merged.  (type1 rather than lqr: the LQR's time-varying certificate, computed in this
+    # process in both modes, took 10 s of each study and is not what this file checks.)
+    config["controllers"]["names"] = ["classical", "type1"]
     config["comparison"].update(scenarios=["paper_b", "s_curve_noise"], n_initial=1)
     config["simulation"]["dt"] = 0.01
     return config
@@ -92,8 +102,8 @@ def test_no_worker_is_started_without_work_for_it(small_config):
         assert jobs._pool is None  # neither is one of the worker's controllers
     with _Background(small_config, enabled=True) as jobs:
         assert jobs.feasibility is None  # type2 is not simulated: no map
-        assert jobs.compared == ["lqr"]
-        assert list(jobs.comparison.result().controllers) == ["lqr"]
+        assert jobs.compared == ["type1"]
+        assert list(jobs.comparison.result().controllers) == ["type1"]
 
 
 def test_type2_robustness_uses_the_feasibility_map_it_is_given():
