@@ -29,17 +29,19 @@ LONG_FILES = (
 
 
 def pytest_configure(config):
-    """In the pytest-xdist controller: compile the numba kernels once, before the workers start.
+    """In the pytest-xdist controller: compile the numba kernels once, while the workers start.
 
     Without this, each worker (and each example or CLI script that a test runs) compiles the
     kernels it meets before another process has put them in numba's disk cache: on a fresh
     clone the same kernels were compiled several times over, tens of seconds each.  Two
     processes compile one half each (`_numba_warmup.PARTS`); with a warm cache they only load.
+    They run while the workers start and collect; no test starts before they are done
+    (`pytest_xdist_node_collection_finished`).
     """
     if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):
         return
     script = Path(__file__).with_name("_numba_warmup.py")
-    procs = [
+    _WARM_UP[:] = [
         subprocess.Popen(
             [sys.executable, str(script), str(k)],
             stdout=subprocess.PIPE,
@@ -48,10 +50,27 @@ def pytest_configure(config):
         )
         for k in range(2)
     ]
-    for proc in procs:
+
+
+_WARM_UP: list = []
+
+
+def _wait_for_warm_up() -> None:
+    while _WARM_UP:
+        proc = _WARM_UP.pop()
         out, _ = proc.communicate()
         if proc.returncode:  # the tests that use the kernel will show the error themselves
             print(f"numba warm-up failed (exit {proc.returncode}):\n{out}", file=sys.stderr)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node, ids):
+    # the controller schedules tests once every worker has collected: they wait for this
+    _wait_for_warm_up()
+
+
+def pytest_unconfigure(config):
+    _wait_for_warm_up()  # a session that ended before any worker collected
 
 
 def pytest_collection_modifyitems(session, config, items):
