@@ -11,10 +11,12 @@ import numpy as np
 import pytest
 
 #: The test files that take longest (each up to a minute on a loaded 2-core machine: LMIs solved
-#: by the hundred, whole studies, example scripts, first compiles of the numba kernels), run
-#: first.  The suite runs on two pytest-xdist workers, one file per worker at a time
-#: (``--dist loadfile`` in pyproject.toml): a long file started last would keep one worker busy
-#: while the other idles.  Only the order changes; every test runs, each file in its own order.
+#: by the hundred, whole studies, example scripts), run first.  The suite runs on two
+#: pytest-xdist workers, one file per worker at a time (``--dist loadfile
+#: --no-loadscope-reorder`` in pyproject.toml: without the second option xdist starts the files
+#: with the most tests first, whatever this order): a long file started last would keep one
+#: worker busy while the other idles.  Only the order changes; every test runs, each file in
+#: its own order.
 LONG_FILES = (
     "test_verdicts.py",
     "test_examples.py",
