@@ -57,10 +57,18 @@ def pytest_configure(config):
 _WARM_UP: list = []
 
 
+#: Seconds the warm-up may take (a cold compile takes about 20 s on an idle 2-core machine).
+WARM_UP_TIMEOUT = 600
+
+
 def _wait_for_warm_up() -> None:
     while _WARM_UP:
         proc = _WARM_UP.pop()
-        out, _ = proc.communicate()
+        try:
+            out, _ = proc.communicate(timeout=WARM_UP_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
         if proc.returncode:  # the tests that use the kernel will show the error themselves
             print(f"numba warm-up failed (exit {proc.returncode}):\n{out}", file=sys.stderr)
 
