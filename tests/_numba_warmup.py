@@ -1,8 +1,8 @@
 """Compile every numba kernel of fuzzypdc once, into numba's on-disk cache, before the tests.
 
 Run by ``tests/conftest.py`` in the pytest-xdist controller: two processes (``python
-tests/_numba_warmup.py 0`` and ``... 1``), each compiling one half of the kernels, so that the
-workers, and the example and CLI scripts the tests start, load every kernel from the cache
+tests/_numba_warmup.py 0`` and ``... 1``), each compiling about one half of the kernels, so that
+the workers, and the example and CLI scripts the tests start, load every kernel from the cache
 (``cache=True``) instead of each compiling it again.  Every call goes through the code the
 tests run (the simulator, the controllers, the PDC law) with the argument types they pass, so
 the cached signatures are theirs.  Nothing is asserted here: a kernel that the warm-up misses is
@@ -45,43 +45,48 @@ class _Circle:
         )
 
 
+def _batch(pdc, parallel: bool) -> None:
+    from fuzzypdc.robot import _kernels as K
+
+    m, one, e = pdc.model, np.ones(2), np.zeros((2, 3))
+    K.pdc_feedback(e, one, one, m.low, m.high, m.bits.astype(float), pdc.F, parallel=parallel)
+
+
 def closed_loop() -> None:
     """The fused RK4 loop (`_loop_parallel`, `_block`) of the classical and type-1 PDC laws, the
-    generic `PDCLaw` blend and two helpers that tests call directly."""
+    serial and the monitored type-1 batch, the generic `PDCLaw` blend and two helpers that
+    tests call on their own."""
     from fuzzypdc.robot import _kernels as K
     from fuzzypdc.robot.controllers.classical import ClassicalController
     from fuzzypdc.robot.simulation import simulate
 
-    e0 = np.array([[0.1, -0.1, 0.2], [0.0, 0.1, -0.3]])
-    for ctrl in (ClassicalController(), _robot_pdc()):
-        simulate(_Circle(), ctrl, e0, dt=0.01)
-    # helpers the tests call on their own
-    if K.AVAILABLE:
-        K._rotate(np.cos(0.5), np.sin(0.5), np.float64(0.1))
-        K._sinc_of(np.float64(0.1), np.sin(0.1))
     _pdc_law()
-
-
-def feedback() -> None:
-    """Batched and single-state type-1 and IT2 PDC feedback of the robot controllers."""
-    from fuzzypdc.robot import _kernels as K
-
+    e0 = np.array([[0.1, -0.1, 0.2], [0.0, 0.1, -0.3]])
+    pdc = _robot_pdc()
+    for ctrl in (ClassicalController(), pdc):
+        simulate(_Circle(), ctrl, e0, dt=0.01)
     if not K.AVAILABLE:
         return
-    K.warm_up()  # _pdc_single, _it2_range, _it2_batch_parallel, it2_single
-    ctrl = _robot_pdc()
+    _batch(pdc, parallel=False)  # _pdc_batch_serial
 
     class Ref:
         v_R = np.ones(3)
         omega_R = np.ones(3)
 
-    e = np.zeros((3, 3))
-    ctrl.feedback(0.0, e, Ref, None)  # _pdc_batch_counted (the controller monitors its region)
-    m = ctrl.model
-    for parallel in (False, True):  # _pdc_batch_serial, _pdc_batch_threads
-        K.pdc_feedback(
-            e, Ref.v_R, Ref.omega_R, m.low, m.high, m.bits.astype(float), ctrl.F, parallel=parallel
-        )
+    pdc.feedback(0.0, np.zeros((3, 3)), Ref, None)  # _pdc_batch_counted (a monitored region)
+    K._rotate(np.cos(0.5), np.sin(0.5), np.float64(0.1))
+    K._sinc_of(np.float64(0.1), np.sin(0.1))
+
+
+def feedback() -> None:
+    """The threaded type-1 batch (`_pdc_batch_threads`) and the kernels of
+    `fuzzypdc.robot._kernels.warm_up`: single-state type-1, IT2 batch and single state."""
+    from fuzzypdc.robot import _kernels as K
+
+    if not K.AVAILABLE:
+        return
+    _batch(_robot_pdc(), parallel=True)
+    K.warm_up()  # _pdc_single, _it2_range, _it2_batch_parallel, it2_single
 
 
 def _pdc_law() -> None:
