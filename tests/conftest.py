@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 #: The test files that take longest (each up to a minute on a loaded 2-core machine: LMIs solved
-#: by the hundred, whole studies, example scripts, first compiles of the numba kernels), run
-#: first.  The suite runs on two pytest-xdist workers, one file per worker at a time
-#: (``--dist loadfile`` in pyproject.toml): a long file started last would keep one worker busy
-#: while the other idles.  Only the order changes; every test runs, each file in its own order.
+#: by the hundred, whole studies, example scripts), run first.  The suite runs on two
+#: pytest-xdist workers, one file per worker at a time (``--dist loadfile
+#: --no-loadscope-reorder`` in pyproject.toml: without the second option xdist starts the files
+#: with the most tests first, whatever this order): a long file started last would keep one
+#: worker busy while the other idles.  Only the order changes; every test runs, each file in
+#: its own order.
 LONG_FILES = (
     "test_verdicts.py",
     "test_examples.py",
@@ -23,6 +28,59 @@ LONG_FILES = (
     "test_parametric_it2.py",
     "test_sweep_points.py",
 )
+
+
+def pytest_configure(config):
+    """In the pytest-xdist controller: compile the numba kernels once, while the workers start.
+
+    Without this, each worker (and each example or CLI script that a test runs) compiles the
+    kernels it meets before another process has put them in numba's disk cache: on a fresh
+    clone the same kernels were compiled several times over, tens of seconds each.  Two
+    processes compile one half each (`_numba_warmup.PARTS`); with a warm cache they only load.
+    They run while the workers start and collect; no test starts before they are done
+    (`pytest_xdist_node_collection_finished`).
+    """
+    if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):
+        return
+    script = Path(__file__).with_name("_numba_warmup.py")
+    _WARM_UP[:] = [
+        subprocess.Popen(
+            [sys.executable, str(script), str(k)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        for k in range(2)
+    ]
+
+
+_WARM_UP: list = []
+
+
+#: Seconds the warm-up may take (a cold compile takes about 20 s on an idle 2-core machine).
+WARM_UP_TIMEOUT = 600
+
+
+def _wait_for_warm_up() -> None:
+    while _WARM_UP:
+        proc = _WARM_UP.pop()
+        try:
+            out, _ = proc.communicate(timeout=WARM_UP_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+        if proc.returncode:  # the tests that use the kernel will show the error themselves
+            print(f"numba warm-up failed (exit {proc.returncode}):\n{out}", file=sys.stderr)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node, ids):
+    # the controller schedules tests once every worker has collected: they wait for this
+    _wait_for_warm_up()
+
+
+def pytest_unconfigure(config):
+    _wait_for_warm_up()  # a session that ended before any worker collected
 
 
 def pytest_collection_modifyitems(session, config, items):
