@@ -8,7 +8,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from fuzzypdc.study.certification import (
     CertificationResult,
@@ -189,18 +189,7 @@ def _compute(config: dict, setup: StudySetup, done, jobs: _Background, ready=Non
         ready(partial)
     done("comparison")
     done("checks")
-    return StudyResult(
-        config=config,
-        setup=setup,
-        reference=reference,
-        type1=type1,
-        type2=type2,
-        tracking=tracking,
-        comparison=comparison,
-        checks=checks,
-        premise_noise=premise_noise,
-        certification=certification,
-    )
+    return replace(partial, comparison=comparison)
 
 
 # --------------------------------------------------------------------------------------------
