@@ -33,6 +33,15 @@ def _strip(doc):
     return doc
 
 
+@pytest.fixture(autouse=True)
+def worker_split(monkeypatch):
+    """The split this file checks: type1 and lqr in the worker, the others here (the mechanism
+    does not depend on which names the default split sends)."""
+    import fuzzypdc.study.runner as runner
+
+    monkeypatch.setattr(runner, "WORKER_COMPARISON", ("type1", "lqr"))
+
+
 @pytest.fixture(scope="module")
 def small_config():
     config = load_config(None)

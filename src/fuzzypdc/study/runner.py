@@ -209,10 +209,22 @@ def _comparison_job(config: dict, names: list):
     return comparison_part(config, names)
 
 
-#: Controllers the worker compares (the longest parts of the comparison: the type-1 PDC designs
-#: for every scenario, the LQR's time-varying certificates); this process compares the others
-#: once its own sections are done, and the parts are merged (the same rows and ranks).
-WORKER_COMPARISON = ("type1", "lqr")
+#: Controllers the worker compares: every controller of the default study but the IT2 one,
+#: whose comparison needs this process's type-2 design.  This process computes its own sections,
+#: renders their report parts while the worker compares, then compares the others; the parts are
+#: merged (the same rows and ranks).  With only the type-1 PDC and the LQR in the worker (their
+#: per-scenario designs and time-varying certificates, the longest parts) this process was the
+#: one the run waited for: `fuzzypdc run` took 35-37 s against 29-31 s with this split (low
+#: load, `benchmarks/bench_default_run.py`).
+WORKER_COMPARISON = (
+    "type1",
+    "lqr",
+    "classical",
+    "pid",
+    "kanayama",
+    "ramsete",
+    "type1-certified",
+)
 
 
 class _Background:
