@@ -39,6 +39,8 @@ import time
 
 from _harness import machine as _machine
 
+from fuzzypdc.io import write_json
+
 OUT = pathlib.Path(__file__).resolve().parent / "results" / "default_run.json"
 SRC = pathlib.Path(__file__).resolve().parent.parent / "src"
 TARGET_S = 30.0
@@ -297,10 +299,7 @@ def main(argv=None) -> int:
         "target_met": None if command is None else command <= TARGET_S,
         "machine": info,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    part = args.out.with_suffix(args.out.suffix + ".tmp")
-    part.write_text(json.dumps(doc, indent=2) + "\n")
-    part.replace(args.out)
+    write_json(args.out, doc)  # atomic; non-finite numbers as null
     print(f"wrote {args.out}")
     return 0
 

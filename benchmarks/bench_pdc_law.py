@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import json
 import pathlib
 import sys
 
@@ -27,6 +26,7 @@ import numpy as np
 from _harness import machine as _machine
 from _harness import measure
 
+from fuzzypdc.io import write_json
 from fuzzypdc.pdc import IT2PDCLaw, PDCLaw, _kernels
 from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel
 from fuzzypdc.ts.model import PremiseVariable, TSModel
@@ -128,10 +128,7 @@ def main(argv=None) -> int:
         "rows": rows,
         "machine": info,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(args.out.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(args.out)
+    write_json(args.out, doc)  # atomic; non-finite numbers as null
     print(f"wrote {args.out}")
     return 0
 

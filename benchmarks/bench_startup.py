@@ -24,7 +24,6 @@ writes ``benchmarks/results/startup.json`` by default.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import pathlib
 import subprocess
@@ -33,6 +32,8 @@ import time
 
 from _harness import machine as _machine
 from _harness import summary as stats
+
+from fuzzypdc.io import write_json
 
 TARGET_HELP_S = 0.3
 HEAVY = ("numpy", "cvxpy", "numba", "matplotlib")
@@ -163,10 +164,7 @@ def main(argv=None) -> int:
         "target": {"fuzzypdc --help median_s at most": TARGET_HELP_S, "met": met},
         "machine": info,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(args.out.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(args.out)
+    write_json(args.out, doc)  # atomic; non-finite numbers as null
     print(f"wrote {args.out}")
     return 0
 

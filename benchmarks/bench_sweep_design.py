@@ -51,6 +51,7 @@ import numpy as np
 from _harness import machine as _machine
 from _harness import measure
 
+from fuzzypdc.io import write_json
 from fuzzypdc.robot.paths import CurveBatch
 from fuzzypdc.study import points
 from fuzzypdc.study.sweep import SweepSpec, run_sweep
@@ -543,10 +544,7 @@ def main(argv=None) -> int:
         "rows": rows,
         "machine": info,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(args.out.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(args.out)
+    write_json(args.out, doc)  # atomic; non-finite numbers as null
     print(f"wrote {args.out}")
     return 0
 

@@ -30,7 +30,6 @@ writes ``benchmarks/results/synthesis_sizes.json`` by default.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import pathlib
 import sys
@@ -39,6 +38,7 @@ import time
 import numpy as np
 from _harness import machine as _machine
 
+from fuzzypdc.io import write_json
 from fuzzypdc.robot.kinematics import sinc
 from fuzzypdc.robot.paths import Reference, paper_path
 from fuzzypdc.robot.tracking import ERROR_BOX, robot_it2_model, robot_ts_model
@@ -239,10 +239,7 @@ def main(argv=None) -> int:
     info["load_average_before"] = load_before
     print(f"load average {load_before} before, {info['load_average']} after, {info['cores']} cores")
     doc = {"what": __doc__.splitlines()[0], "quick": args.quick, "rows": rows, "machine": info}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(args.out.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(args.out)
+    write_json(args.out, doc)  # atomic; non-finite numbers as null
     print(f"wrote {args.out}")
     return 0
 

@@ -88,10 +88,8 @@ def test_the_cost_bound_is_the_whole_problems(table):
 
 
 def test_small_tables_and_designs_are_solved_whole():
-    plant = random_model(r=4, n=3, m=2, seed=3)
     o = SynthesisOptions(4, 3, 2)
     assert not by_cuts(Conditions(o))  # a design: the gains are variables
     gains = np.zeros((4, 2, 3))
     assert not by_cuts(Conditions(o, 4, matching="independent", gains=gains))  # 16 blocks
     assert not by_cuts(Conditions(o, 4, gains=gains))  # perfect matching couples no table
-    assert plant.B.shape[0] == 4

@@ -252,15 +252,21 @@ class Solver:
                     details={**d.details, "cut_rules": len(J)},
                 )
                 return self._done(design, attempts, solve_time, t0, None)
-            worst: dict = {}
+            # the worst violated block of each gain outside J, over the (plant rule, gain) blocks
+            worst = np.full(r_c, -np.inf)
             for chk in cert.blocks:
-                bad = chk.lambda_max > (-chk.scale * cert.rel_tol if chk.strict else 0.0)
-                for idx, lam, b in zip(chk.indices, chk.lambda_max, bad):
-                    if b and len(idx) == 2 and idx[1] not in J:
-                        worst[idx[1]] = max(worst.get(idx[1], -np.inf), float(lam))
-            if not worst:
+                idx = np.asarray(chk.indices, dtype=int)
+                if idx.ndim != 2 or idx.shape[1] != 2:
+                    continue
+                tol = chk.scale * cert.rel_tol if chk.strict else 0.0
+                bad = chk.lambda_max > -tol
+                np.maximum.at(worst, idx[bad, 1], chk.lambda_max[bad])
+            worst[J] = -np.inf
+            new = np.flatnonzero(np.isfinite(worst))
+            if new.size == 0:
                 return None
-            J = sorted(J + sorted(worst, key=lambda j: (-worst[j], j))[:CUT_ADD])
+            # the most violated first, ties by index
+            J = sorted(J + new[np.lexsort((new, -worst[new]))][:CUT_ADD].tolist())
         return None
 
     def _certify(self, c: Conditions, A, B, ans, D, margin):

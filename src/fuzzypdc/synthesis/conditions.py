@@ -622,7 +622,7 @@ def families(
         if cost and v.gamma is not None:
             fams += _cost_epigraph(o, X, v.gamma, bmat)
         if cost and v.lift is not None:
-            fams += _cost_lift(o, X, M, W, V, bmat)
+            fams += _cost_lift(X, M, W, V, Qh, Rh, bmat)
         if o.objective == "closest-gains" and v.gamma is not None:
             fams.append(_gain_distance_epigraph(o, X, M, v.gamma, bmat))
     return fams
@@ -739,9 +739,10 @@ def _cost_epigraph(o: SynthesisOptions, X, gamma, bmat) -> list[Family]:
     return fams
 
 
-def _cost_lift(o: SynthesisOptions, X, M, W, V, bmat) -> list[Family]:
+def _cost_lift(X, M, W, V, Qh, Rh, bmat) -> list[Family]:
     """``W_k >= M_k' R M_k`` and ``V >= X Q X`` as ``[[W_k, M_k' R^1/2], [R^1/2 M_k, I]] >= 0``
-    and ``[[V, X Q^1/2], [Q^1/2 X, I]] >= 0``; imposed only.
+    and ``[[V, X Q^1/2], [Q^1/2 X, I]] >= 0`` (``Qh``, ``Rh``: the symmetric square roots);
+    imposed only.
 
     Every cost block is monotone in ``W`` and ``V`` with non-negative weights, so a point that
     meets the lifted blocks meets them at the least lift ``W_k = M_k' R M_k``, ``V = X Q X``,
@@ -750,8 +751,7 @@ def _cost_lift(o: SynthesisOptions, X, M, W, V, bmat) -> list[Family]:
     blocks the solver sees (``n x n`` instead of ``n + n + (number of gains) m``), not the set
     of feasible ``(X, M)`` (SPEC section 6; docs/theory.md section 4).
     """
-    n, m = o.n_states, o.n_inputs
-    Qh, Rh = _sqrtm_psd(o.Q), _sqrtm_psd(o.R)
+    n, m = Qh.shape[0], Rh.shape[0]
     w_blocks = [((k,), -bmat([[W[k], M[k].T @ Rh], [Rh @ M[k], np.eye(m)]])) for k in range(len(W))]
     v_block = [((), -bmat([[V, X @ Qh], [Qh @ X, np.eye(n)]]))]
     return [
