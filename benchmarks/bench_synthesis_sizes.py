@@ -14,7 +14,9 @@ Rows (each the conic back end beside the cvxpy back end, measured in the same ru
 
 Each figure is a whole ``synthesize`` / ``synthesize_it2`` call (statement build, scaling,
 assembly, Clarabel, certificate, retries), the median of ``repeats`` calls (one call for the
-big models).  Before anything is timed both back ends design each problem once: their verdicts
+big models).  Beside it, from one more conic call, Clarabel's own ``solve_time`` and iteration
+count summed over that call's solves: the part that only a different statement or solver can
+remove.  Before anything is timed both back ends design each problem once: their verdicts
 must agree, a certified design is re-checked with `fuzzypdc.synthesis.certify` on the model,
 and the two certificates' margins are recorded; a disagreement or a failed re-check stops the
 run.  The cvxpy rows of the big models are its build (``CvxpyBackend``: building and compiling
@@ -155,6 +157,34 @@ def problems(quick: bool):
     return out
 
 
+def clarabel_share(call) -> tuple[float, int, int]:
+    """Clarabel's own solve time [s] (its ``solve_time``), iterations and solves of one call.
+
+    The part of a design that no change outside the solver can remove: the floor under the
+    ``conic`` figure for this statement with `fuzzypdc.synthesis._backends.CLARABEL_SETTINGS`.
+    """
+    import clarabel
+
+    real = clarabel.DefaultSolver
+    seen = []
+
+    class Recording:
+        def __init__(self, *args):
+            self._solver = real(*args)
+
+        def solve(self):
+            sol = self._solver.solve()
+            seen.append((float(sol.solve_time), int(sol.iterations)))
+            return sol
+
+    clarabel.DefaultSolver = Recording
+    try:
+        call("conic")
+    finally:
+        clarabel.DefaultSolver = real
+    return sum(t for t, _ in seen), sum(k for _, k in seen), len(seen)
+
+
 def timed(fn, *args):
     t0 = time.perf_counter()
     out = fn(*args)
@@ -203,6 +233,7 @@ def main(argv=None) -> int:
             t_cvxpy = float(np.median(cv_samples))
         else:
             t_cvxpy = None
+        t_clarabel, iterations, n_solves = clarabel_share(call)
         margin = conic.certificate.margin if conic.certificate is not None else None
         cv_margin = cv.certificate.margin if cv is not None and cv.certificate is not None else None
         rows.append(
@@ -215,6 +246,9 @@ def main(argv=None) -> int:
                 "conic_s": t_conic,
                 "cvxpy_s": t_cvxpy,
                 "ratio_conic_over_cvxpy": None if t_cvxpy is None else t_conic / t_cvxpy,
+                "clarabel_s": t_clarabel,
+                "clarabel_iterations": iterations,
+                "clarabel_solves": n_solves,
                 "target_met": t_conic <= TARGETS_S[key],
                 "conic_margin": margin,
                 "cvxpy_margin": cv_margin,
@@ -223,7 +257,7 @@ def main(argv=None) -> int:
         )
     head = (
         f"{'problem':<42} {'verdict':>10} {'conic s':>9} {'cvxpy s':>9} {'ratio':>7} "
-        f"{'target s':>9} {'met':>4}"
+        f"{'target s':>9} {'met':>4} {'Clarabel s':>10} {'its':>5}"
     )
     print(head)
     print("-" * len(head))
@@ -232,9 +266,14 @@ def main(argv=None) -> int:
         ratio = "-" if r["ratio_conic_over_cvxpy"] is None else f"{r['ratio_conic_over_cvxpy']:.3f}"
         print(
             f"{r['problem']:<42} {r['verdict']:>10} {r['conic_s']:>9.3f} {cvs:>9} {ratio:>7} "
-            f"{r['target_s']:>9.3f} {'yes' if r['target_met'] else 'no':>4}"
+            f"{r['target_s']:>9.3f} {'yes' if r['target_met'] else 'no':>4} "
+            f"{r['clarabel_s']:>10.3f} {r['clarabel_iterations']:>5d}"
         )
     print("times: seconds per design (median); ratio conic / cvxpy (below 1: conic faster)")
+    print(
+        "Clarabel s, its: Clarabel's own solve time and iterations inside one conic design "
+        "(every solve of the call), the floor under the conic figure for that statement"
+    )
     info = machine()
     info["load_average_before"] = load_before
     print(f"load average {load_before} before, {info['load_average']} after, {info['cores']} cores")
