@@ -18,6 +18,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from _verdict_edges import EDGES
 
 from fuzzypdc.synthesis import CERTIFIED, VERDICTS, SynthesisProblem, certify
 
@@ -42,22 +43,45 @@ def random_problem(seed: int):
     return model, CONDITIONS[seed % 3], rng
 
 
-def certified_edge(problem: SynthesisProblem, model) -> float:
-    """Largest certified decay rate, to a relative bracket `EDGE_RTOL` (0 when none)."""
-    if not problem.solve(model.A, model.B, decay_rate=0.0).certified:
-        return 0.0
+def conic_problem(model, conditions: str) -> SynthesisProblem:
+    """The conic `SynthesisProblem` of ``model``'s size and ``conditions`` (no fallback)."""
+    r, n, m = model.B.shape
+    return SynthesisProblem(
+        r, n, m, conditions=conditions, backend="conic", fallback=None, diagnose=False
+    )
+
+
+def edge_bracket(model, conditions: str, known=None) -> tuple[float, float]:
+    """The certified decay-rate edge: ``(lo, hi)``, certified at ``lo``, not at ``hi``.
+
+    ``hi - lo <= EDGE_RTOL * hi``; ``(0, 0)`` when not certified at 0; ``hi = inf`` when the
+    search reached ``ALPHA_MAX`` (then only ``lo`` was solved).  The search doubles from 1,
+    then bisects.  ``known``: a bracket found before (`_verdict_edges.EDGES`), kept when its
+    solves say the same (certified at ``lo`` and not at ``hi``), else the search runs.
+    """
+    problem = conic_problem(model, conditions)
+
+    def ok(alpha: float) -> bool:
+        return problem.solve(model.A, model.B, decay_rate=alpha).certified
+
+    if known is not None:
+        lo, hi = known
+        if hi - lo <= EDGE_RTOL * hi and (lo == 0.0 or ok(lo)) and (hi == np.inf or not ok(hi)):
+            return lo, hi
+    if not ok(0.0):
+        return 0.0, 0.0
     lo, hi = 0.0, 1.0
-    while problem.solve(model.A, model.B, decay_rate=hi).certified:
+    while ok(hi):
         lo, hi = hi, 2 * hi
         if hi > ALPHA_MAX:
-            return lo
+            return lo, np.inf
     while hi - lo > EDGE_RTOL * hi:
         mid = 0.5 * (lo + hi)
-        if problem.solve(model.A, model.B, decay_rate=mid).certified:
+        if ok(mid):
             lo = mid
         else:
             hi = mid
-    return lo
+    return lo, hi
 
 
 @pytest.fixture(scope="module")
@@ -65,11 +89,7 @@ def cases():
     out = []
     for seed in range(N_PROBLEMS):
         model, conditions, rng = random_problem(seed)
-        r, n, m = model.B.shape
-        conic = SynthesisProblem(
-            r, n, m, conditions=conditions, backend="conic", fallback=None, diagnose=False
-        )
-        edge = certified_edge(conic, model)
+        edge, _ = edge_bracket(model, conditions, known=EDGES[seed])
         u = rng.uniform(*NEAR_EDGE)
         rates = [edge * (1 - u), edge * (1 + u)] if edge > 0 else [0.0, u]
         out += [(seed, model, conditions, float(a)) for a in rates]
