@@ -88,6 +88,8 @@ _RATIO_GRID = 20001
 
 #: Slack allowed when re-checking ``k_j - rho_j w_j >= 0`` (rounding only).
 _RATIO_CHECK_ATOL = 1e-12
+#: Grid points per slab of `check_ratio_bounds` (memory, not results).
+_GRID_CHUNK = 1 << 17
 
 
 @dataclass(frozen=True)
@@ -545,29 +547,93 @@ def check_ratio_bounds(
     rho = check_shape("rho", as_array("rho", rho), (model.n_rules,))
     rng = np.random.default_rng(seed)
     lo, hi = model.outer.low, model.outer.high
-    moving = [j for j, p in enumerate(model.premises) if not p.is_type1]
-    if moving:
-        axes = [np.linspace(lo[j], hi[j], int(n_grid)) for j in moving]
-        mesh = np.meshgrid(*axes, indexing="ij")
-        n = mesh[0].size
-        z_grid = lo + rng.uniform(size=(n, model.n_premises)) * (hi - lo)
-        for j, vals in zip(moving, mesh):
-            z_grid[:, j] = vals.ravel()
+    p = model.n_premises
+    moving = [j for j, pr in enumerate(model.premises) if not pr.is_type1]
+    axes = [np.linspace(lo[j], hi[j], int(n_grid)) for j in moving]
+    shape = tuple(a.size for a in axes)
+    n = int(np.prod(shape)) if moving else 0
+    u = rng.uniform(size=(n, p))  # the type-1 premises' values on the grid
+    z_rand = lo + rng.uniform(size=(int(n_random), p)) * (hi - lo)
+    if n and model.outer.rules is None:
+        # each grade is a function of its own premise: computed once per grid value
+        cols = []
+        for j in range(p):
+            if j in moving:
+                k = moving.index(j)
+                cols.append(axes[k].reshape([-1 if a == k else 1 for a in range(len(shape))]))
+            else:
+                cols.append((lo[j] + u[:, j] * (hi[j] - lo[j])).reshape(shape))
+        worst, min_slack = _grid_min_slack(model, rho, m, cols)
+        rule_r, min_r = _min_slack(model, rho, m, z_rand)
+        if min_r < min_slack or (np.isnan(min_r) and not np.isnan(min_slack)):
+            worst, min_slack = rule_r, min_r
     else:
-        z_grid = np.empty((0, model.n_premises))
-    z_rand = lo + rng.uniform(size=(int(n_random), model.n_premises)) * (hi - lo)
-    z = np.concatenate([z_grid, z_rand])
-    k = model.controller_strengths(z, m)
-    w = model.plant_firing_strengths(z)
-    slack = k - rho * w
-    worst = np.unravel_index(np.argmin(slack), slack.shape)
-    min_slack = float(slack[worst])
+        z_grid = lo + u * (hi - lo)
+        if moving:
+            for j, vals in zip(moving, np.meshgrid(*axes, indexing="ij")):
+                z_grid[:, j] = vals.ravel()
+        worst, min_slack = _min_slack(model, rho, m, np.concatenate([z_grid, z_rand]))
     return RatioCheck(
         passed=bool(min_slack >= -_RATIO_CHECK_ATOL),
         min_slack=min_slack,
-        n_points=int(z.shape[0]),
-        worst_rule=int(worst[1]),
+        n_points=n + int(z_rand.shape[0]),
+        worst_rule=worst,
     )
+
+
+def _min_slack(model: IT2TSModel, rho, m: float, z) -> tuple[int, float]:
+    """The rule and value of the least ``k_j - rho_j w_j`` over the points ``z (N, p)``
+    (``inf`` without points)."""
+    if not z.shape[0]:
+        return 0, np.inf
+    slack = model.controller_strengths(z, m) - rho * model.plant_firing_strengths(z)
+    worst = np.unravel_index(np.argmin(slack), slack.shape)
+    return int(worst[1]), float(slack[worst])
+
+
+def _grid_min_slack(model: IT2TSModel, rho, m: float, cols) -> tuple[int, float]:
+    """`_min_slack` over a grid whose premise ``j`` takes the values ``cols[j]`` (broadcast).
+
+    The grades are computed as `IT2TSModel.controller_strengths` and the outer model's
+    `fuzzypdc.ts.model.TSModel.firing_strengths` compute them (elementwise, then the rule
+    products premise by premise in the same order), so every slack value is bit for bit the
+    one of the listed grid points, and the least is the first in their order (the grid axes as
+    ``numpy.meshgrid(..., indexing="ij")`` ravels them, then the rules).  The first grid axis
+    is taken in slabs of about `_GRID_CHUNK` values.
+    """
+    a0, a1, b0, b1 = model._bounds
+    lo, hi = model.outer.low, model.outer.high
+    shape = np.broadcast_shapes(*(c.shape for c in cols))
+    step = max(1, _GRID_CHUNK // max(1, int(np.prod(shape[1:]))))
+    best = (0, np.inf)
+    for start in range(0, shape[0], step):
+        lower = upper = plant = np.ones((1,) * len(shape) + (1,))
+        for j, c in enumerate(cols):
+            z = c[start : start + step] if c.shape[0] > 1 else c
+            up = sector_grades(z, a0[j], b0[j])
+            llo, lhi, ulo, uhi = _normalise(np.minimum(sector_grades(z, a1[j], b1[j]), up), up)
+            w = sector_grades(z, lo[j], hi[j])
+            lower = _times_premise(lower, llo, lhi)
+            upper = _times_premise(upper, ulo, uhi)
+            plant = _times_premise(plant, 1.0 - w, w)
+        lower *= 1.0 - m
+        upper *= m
+        lower += upper  # the controller's strengths, FiringInterval.blend
+        plant *= rho
+        lower -= plant
+        flat = lower.reshape(-1, lower.shape[-1])
+        worst = np.unravel_index(np.argmin(flat), flat.shape)
+        value = float(flat[worst])
+        if value < best[1] or (np.isnan(value) and not np.isnan(best[1])):
+            best = (int(worst[1]), value)
+    return best
+
+
+def _times_premise(h, g_lo, g_hi):
+    """Rule products ``h (..., k)`` times one premise's grades -> ``(..., 2 k)`` (`_kron_rules`)."""
+    g = np.stack(np.broadcast_arrays(g_lo, g_hi), axis=-1)
+    out = h[..., :, None] * g[..., None, :]
+    return out.reshape(out.shape[:-2] + (-1,))
 
 
 def _check_weight(m) -> float:
