@@ -607,8 +607,14 @@ def certify_controller(
         start_ok = np.zeros(starts.shape[0], dtype=bool)
         start_verdicts = []
         for j, x0 in enumerate(starts):
+            # only the verdict and P of a start are kept: no diagnosis of an infeasible one
             d = _certify(
-                gs, (conditions, polya_degree), objective="feasibility", e0=x0, region_box=box
+                gs,
+                (conditions, polya_degree),
+                objective="feasibility",
+                e0=x0,
+                region_box=box,
+                diagnose=False,
             )
             start_ok[j] = bool(d.certified)
             start_verdicts.append(str(d.status))
