@@ -436,3 +436,24 @@ def test_a_clipped_domain_is_stated_in_the_method():
     assert "numpy.sqrt reached outside the function's domain" in b.method
     clean = premise_bounds(lambda x: np.stack([np.sin(x[..., 0]) + x[..., 1]], -1), [(0, 1)] * 2)
     assert "domain" not in clean.method
+
+
+def test_outward_rounding_by_k_ulps_is_k_nextafter_steps():
+    """`_dn` / `_up` with ``k > 1`` step on the bits in one pass: the loop's values bit for bit,
+    across zero (``nextafter(+0, -inf)`` skips -0), at the largest double and at infinity."""
+    tiny = 5e-324
+    special = [0.0, -0.0, tiny, -tiny, 3 * tiny, -3 * tiny, 8 * tiny, -8 * tiny, 9 * tiny]
+    special += [-9 * tiny, np.inf, -np.inf, np.finfo(float).max, -np.finfo(float).max, 1.0, -np.pi]
+    rng = np.random.default_rng(3)
+    values = np.concatenate([special, rng.normal(size=500) * 10.0 ** rng.uniform(-300, 300, 500)])
+    for k in (2, 4, 8, 21):
+        for step, to in ((bounds_module._dn, -np.inf), (bounds_module._up, np.inf)):
+            want = values.copy()
+            with np.errstate(over="ignore"):
+                for _ in range(k):
+                    want = np.nextafter(want, to)
+            got = step(values, k)
+            np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+            one = step(float(values[1]), k)
+            assert isinstance(one, np.float64) and one == want[1]
+    assert np.isnan(bounds_module._dn(np.array([1.0, np.nan]), 8)[1])  # NaN: the loop

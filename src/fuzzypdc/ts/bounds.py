@@ -72,15 +72,56 @@ _SUPPORTED_HINT = (
 
 
 def _dn(x, k=1):
+    """``k`` times ``np.nextafter(x, -inf)``."""
+    if k > 1:
+        out = _ulp_steps(x, k, down=True)
+        if out is not None:
+            return out
     for _ in range(k):
         x = np.nextafter(x, -_INF)
     return x
 
 
 def _up(x, k=1):
+    """``k`` times ``np.nextafter(x, inf)``."""
+    if k > 1:
+        out = _ulp_steps(x, k, down=False)
+        if out is not None:
+            return out
     for _ in range(k):
         x = np.nextafter(x, _INF)
     return x
+
+
+_SIGN_BITS = np.int64(-(2**63))  # the bits of -0.0 as int64
+_INF_BITS = np.int64(0x7FF0000000000000)  # the bits of +inf
+
+
+def _ulp_steps(x, k: int, *, down: bool):
+    """``k`` steps of ``np.nextafter`` in one pass on the bits (None: not float64, or a NaN).
+
+    In the int64 view a double ``x >= +0`` has bits ``b >= 0`` (``b`` ULPs above +0) and
+    ``x <= -0`` has ``b = -2**63 + m`` (``m`` ULPs below -0).  Down: ``b - k`` while that stays
+    ``>= 0``, else the rest below zero (``nextafter(+0, -inf)`` is ``-5e-324``, skipping -0),
+    ``-2**63 + (k - b)``; ``b + k`` for a negative ``x``, at most ``-inf``.  Up mirrors it.
+    The same values bit for bit as the loop (tested).
+    """
+    a = np.asarray(x)
+    if a.dtype != np.float64 or np.isnan(a).any():
+        return None
+    b = a.reshape(-1).view(np.int64)  # arrays: int64 arithmetic wraps without a warning
+    k = np.int64(k)
+    if down:
+        pos = np.where(b >= k, b - k, _SIGN_BITS + (k - b))
+        neg = np.minimum(b + k, _SIGN_BITS + _INF_BITS)
+        bits = np.where(b >= 0, pos, neg)
+    else:
+        m = b - _SIGN_BITS  # ULPs below -0 of a negative x
+        neg = np.where(m >= k, b - k, k - m)
+        pos = np.minimum(b + k, _INF_BITS)
+        bits = np.where(b >= 0, pos, neg)
+    out = bits.view(np.float64).reshape(a.shape)
+    return out[()] if out.ndim == 0 else out
 
 
 def _tdn(x):
