@@ -7,6 +7,10 @@ cvxpy, one problem object per size and condition family (so that a solve follows
 other models on the same object).  Both must give the same verdict, every certified answer must
 pass the public certificate, and a problem solved again after the others gives the same numbers.
 
+Each edge is bracketed to `EDGE_RTOL` on the conic back end (`edge_bracket`), starting from the
+brackets found before (`_verdict_edges.EDGES`): both ends are solved again, and a bracket they
+do not confirm is searched from scratch.
+
 The fallback solver and the diagnosis of infeasible problems are switched off here
 (``fallback=None``, ``diagnose=False``): both are shared by the back ends and would only add run
 time (SCS on the undetermined problems, re-solves for the message), not a difference.
