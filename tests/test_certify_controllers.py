@@ -288,7 +288,8 @@ def test_a_design_is_rechecked_under_its_own_condition_family(path_a):
     )
     assert rd.certified
     ctrl = rd.controller()
-    kw = dict(box=ERROR_BOX, e0=e0, design=True, max_decay=False)
+    # the verdict is the feasibility's alone (no start, no decay-rate bisection: not looked at)
+    kw = dict(box=ERROR_BOX, design=True, max_decay=False)
     assert certify_controller(ctrl, ref, conditions="liu-zhang", **kw).certified
     assert certify_controller(ctrl, ref, conditions="tanaka-wang", **kw).verdict == "infeasible"
 
