@@ -230,3 +230,27 @@ def test_model_from_ranges_checks_shapes():
     t1 = robot_ts_model_from_premises([pv for pv in it2.outer.premises])
     np.testing.assert_array_equal(it2.A, t1.A)
     assert it2.outer.low[0] == -3.0 and it2.outer.high[1] == 3.0
+
+
+@pytest.mark.parametrize("m", [0.5, 0.2])
+def test_ratio_check_on_its_grid_is_the_check_of_the_listed_points(family_model, m):
+    """`check_ratio_bounds` takes its grid premise by premise: the same least slack, rule and
+    point count as ``k - rho w`` evaluated on every grid point listed (2 moving premises, 2
+    type-1 premises at random values)."""
+    model = family_model[3]
+    rho = model.ratio_bounds(m).rho * np.linspace(0.9, 1.1, model.n_rules)
+    n_grid, n_random, seed = 23, 50, 4
+    got = check_ratio_bounds(model, rho, m, n_grid=n_grid, n_random=n_random, seed=seed)
+    rng = np.random.default_rng(seed)
+    lo, hi = model.outer.low, model.outer.high
+    moving = [j for j, p in enumerate(model.premises) if not p.is_type1]
+    mesh = np.meshgrid(*[np.linspace(lo[j], hi[j], n_grid) for j in moving], indexing="ij")
+    z = lo + rng.uniform(size=(mesh[0].size, model.n_premises)) * (hi - lo)
+    for j, vals in zip(moving, mesh):
+        z[:, j] = vals.ravel()
+    z = np.concatenate([z, lo + rng.uniform(size=(n_random, model.n_premises)) * (hi - lo)])
+    slack = model.controller_strengths(z, m) - rho * model.plant_firing_strengths(z)
+    worst = np.unravel_index(np.argmin(slack), slack.shape)
+    assert got.min_slack == slack[worst] and got.worst_rule == worst[1]
+    assert got.n_points == z.shape[0] and got.passed == (slack.min() >= -1e-12)
+    assert not got.passed  # rho above its bound for some rules: the check can fail
