@@ -53,9 +53,9 @@ def _batch(pdc, parallel: bool) -> None:
 
 
 def closed_loop() -> None:
-    """The fused RK4 loop (`_loop_parallel`, `_block`) of the classical and type-1 PDC laws, the
-    serial and the monitored type-1 batch, the generic `PDCLaw` blend and two helpers that
-    tests call on their own."""
+    """The fused RK4 loop (`_block`, one kernel for every number of threads) of the classical
+    and type-1 PDC laws, the generic `PDCLaw` blend and two helpers that tests call on their
+    own (about one half of the compile time)."""
     from fuzzypdc.robot import _kernels as K
     from fuzzypdc.robot.controllers.classical import ClassicalController
     from fuzzypdc.robot.simulation import simulate
@@ -67,26 +67,26 @@ def closed_loop() -> None:
         simulate(_Circle(), ctrl, e0, dt=0.01)
     if not K.AVAILABLE:
         return
-    _batch(pdc, parallel=False)  # _pdc_batch_serial
-
-    class Ref:
-        v_R = np.ones(3)
-        omega_R = np.ones(3)
-
-    pdc.feedback(0.0, np.zeros((3, 3)), Ref, None)  # _pdc_batch_counted (a monitored region)
     K._rotate(np.cos(0.5), np.sin(0.5), np.float64(0.1))
     K._sinc_of(np.float64(0.1), np.sin(0.1))
 
 
 def feedback() -> None:
-    """The threaded type-1 batch (`_pdc_batch_threads`) and the kernels of
+    """The type-1 batch (`_pdc_range`: serial, threaded and monitored alike) and the kernels of
     `fuzzypdc.robot._kernels.warm_up`: single-state type-1, IT2 batch and single state."""
     from fuzzypdc.robot import _kernels as K
 
     if not K.AVAILABLE:
         return
-    _batch(_robot_pdc(), parallel=True)
-    K.warm_up()  # _pdc_single, _it2_range, _it2_batch_parallel, it2_single
+    pdc = _robot_pdc()
+    _batch(pdc, parallel=False)
+
+    class Ref:
+        v_R = np.ones(3)
+        omega_R = np.ones(3)
+
+    pdc.feedback(0.0, np.zeros((3, 3)), Ref, None)  # the controller's arguments (a monitor)
+    K.warm_up()  # _pdc_single, _it2_range, it2_single
 
 
 def _pdc_law() -> None:

@@ -178,35 +178,36 @@ def run_closed_loop(spec: KernelSpec, fields, q0, noise, robot, plant, dt, K, *,
         "saturated": np.empty((R, n), dtype=np.bool_),
     }
     counts = np.zeros((n, p + 1), dtype=np.int64)
-    # One thread or several, the parallel loop: the serial one measured 2.4x slower per robot
-    # on one thread (numba 0.68; the block code is the same, the call is not).
-    with _threads(threads_pay(n, _PARALLEL_MIN)):
-        _loop_parallel(
-            _KINDS[spec.kind],
-            _arg(spec.params),
-            _arg(spec.low),
-            _arg(spec.high),
-            _arg(slack),
-            _bits_arg(spec.bits),
-            _arg(spec.F.reshape(spec.F.shape[0], 6)),
-            ref,
-            np.ascontiguousarray(q0, dtype=float),
-            noise_arr,
-            has_noise,
-            geometry,
-            mismatch,
-            float(dt),
-            K,
-            int(every),
-            out["q"],
-            out["q_R"],
-            out["e"],
-            out["u_cmd"],
-            out["u"],
-            out["wheels"],
-            out["saturated"],
-            counts,
-        )
+    args = (
+        _KINDS[spec.kind],
+        _arg(spec.params),
+        _arg(spec.low),
+        _arg(spec.high),
+        _arg(slack),
+        _bits_arg(spec.bits),
+        _arg(spec.F.reshape(spec.F.shape[0], 6)),
+        ref,
+        np.ascontiguousarray(q0, dtype=float),
+        noise_arr,
+        has_noise,
+        geometry,
+        mismatch,
+        float(dt),
+        K,
+        int(every),
+        out["q"],
+        out["q_R"],
+        out["e"],
+        out["u_cmd"],
+        out["u"],
+        out["wheels"],
+        out["saturated"],
+        counts,
+    )
+    # Threads take whole blocks of `_BLOCK` robots, so that each robot is computed as on one
+    # thread (the same numbers whatever the split).
+    n_blocks = (n + _BLOCK - 1) // _BLOCK
+    _split(_block, n_blocks if threads_pay(n, _PARALLEL_MIN) else 1, n, _BLOCK, args)
     c = spec.counter
     if c is not None:
         # every stage evaluates the controller once per robot: 4 per step, 1 at the last sample
@@ -335,23 +336,57 @@ def _runnable_elsewhere(path: str = "/proc/loadavg") -> int | None:
     return max(0, running - 1)
 
 
-class _threads:
-    """Context: numba's thread count set to 1 unless ``many`` (restored on exit)."""
+def _split(kernel, n_units, n, unit, args, counts=None):
+    """Run ``kernel(i0, i1, *args[, counts, t])`` over the rows ``0 <= i < n``, on threads.
 
-    def __init__(self, many: bool):
-        self.many = many
-        self.saved = None
+    The rows go in ``min(numba.get_num_threads(), n_units)`` contiguous pieces of whole units
+    of ``unit`` rows (the static schedule a numba ``prange`` would use), one per thread: the
+    calling thread takes the first piece, a pool the others.  The kernels are compiled with
+    ``nogil=True``, and each is one serial function: a ``parallel=True`` version of it would
+    cost several seconds of compilation more (parfors) and measured no faster per thread.
+    With ``counts``, piece ``t`` adds its counts to ``counts[t]`` (``counts`` has a row per
+    piece: `_n_pieces`).
+    """
+    pieces = _pieces(n_units, n, unit)
+    extra = (lambda t: (counts, t)) if counts is not None else (lambda t: ())
+    if len(pieces) == 1:
+        i0, i1 = pieces[0]
+        kernel(i0, i1, *args, *extra(0))
+        return
+    futures = [
+        _pool().submit(kernel, i0, i1, *args, *extra(t))
+        for t, (i0, i1) in enumerate(pieces[1:], start=1)
+    ]
+    i0, i1 = pieces[0]
+    kernel(i0, i1, *args, *extra(0))
+    for f in futures:
+        f.result()
 
-    def __enter__(self):
-        if AVAILABLE and not self.many:
-            self.saved = numba.get_num_threads()
-            numba.set_num_threads(1)
-        return self
 
-    def __exit__(self, *exc):
-        if self.saved is not None:
-            numba.set_num_threads(self.saved)
-        return False
+def _n_pieces(n_units: int) -> int:
+    """How many pieces `_split` makes of ``n_units`` units."""
+    if n_units <= 1 or not AVAILABLE:
+        return 1
+    return max(1, min(numba.get_num_threads(), n_units))
+
+
+def _pieces(n_units, n, unit):
+    k = _n_pieces(n_units)
+    cuts = [min(n, (n_units * t // k) * unit) for t in range(k + 1)]
+    cuts[-1] = n
+    return list(zip(cuts[:-1], cuts[1:]))
+
+
+_POOL = []
+
+
+def _pool():
+    """The threads of `_split` (created on first use; as many as numba's thread count)."""
+    if not _POOL:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL.append(ThreadPoolExecutor(max_workers=max(1, numba.config.NUMBA_NUM_THREADS - 1)))
+    return _POOL[0]
 
 
 def _plain_drive(drive) -> bool:
@@ -372,7 +407,7 @@ _PARALLEL_MIN = 512  # below this many robots the thread start costs more than i
 _BLOCK = 256  # robots advanced together: each record row is written contiguously
 
 
-def _jit(parallel=False, inline="never", error_model="python"):
+def _jit(inline="never", error_model="python"):
     # inline="always" for the per-stage helpers: a call between jitted functions that passes
     # arrays costs reference-count updates on every call, more than the arithmetic itself.
     # error_model="numpy" drops the zero-division checks (a branch per division that stops
@@ -380,21 +415,14 @@ def _jit(parallel=False, inline="never", error_model="python"):
     def deco(fn):
         if not AVAILABLE:
             return fn
-        kw = dict(parallel=parallel, fastmath=False, inline=inline, error_model=error_model)
+        # nogil: `_split` runs the kernels on several threads at once
+        kw = dict(nogil=True, fastmath=False, inline=inline, error_model=error_model)
         try:
             return numba.njit(cache=True, **kw)(fn)
         except RuntimeError:  # no writable cache location (read-only site-packages, ...)
             return numba.njit(cache=False, **kw)(fn)
 
     return deco
-
-
-def _prange(n):  # pragma: no cover - replaced by numba.prange when compiled
-    return range(n)
-
-
-if AVAILABLE:
-    _prange = numba.prange  # noqa: F811
 
 
 @_jit(inline="always")
@@ -551,9 +579,11 @@ def _flagged(FIX, m):
 
 
 @_jit(error_model="numpy")
-def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has_noise,
+def _block(r0, r1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has_noise,
            geometry, mismatch, dt, K, every, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat, counts):
-    """Robots ``i0 <= i < i1``, stage by stage: the record is written in order.
+    """Robots ``r0 <= i < r1``, in blocks of `_BLOCK` robots, stage by stage: the record is
+    written in order.  The whole closed loop is this one compiled function (no parallel
+    wrapper: `run_closed_loop` splits the robots over threads itself, `_split`).
 
     Each RK4 stage runs over the whole block in loops over contiguous work arrays (loop
     fission), written with selects so that LLVM vectorises them: A, the measured error and
@@ -564,196 +594,200 @@ def _block(i0, i1, kind, params, low, high, slack, bits, F6, ref, q0, noise, has
     by scalar fix-up loops with `_wrap` and `_rotate`, so every value equals that of a
     robot-at-a-time loop with those functions.
     """
-    m = i1 - i0
-    X = np.empty(m)
-    Y = np.empty(m)
-    TH = np.empty(m)
-    for ii in range(m):
-        X[ii] = q0[i0 + ii, 0]
-        Y[ii] = q0[i0 + ii, 1]
-        TH[ii] = q0[i0 + ii, 2]
-    C1 = np.empty(m)  # cos / sin of the heading at the start of the step
-    S1 = np.empty(m)
-    XS = np.empty(m)  # the stage's state, its cos / sin
-    YS = np.empty(m)
-    TS = np.empty(m)
-    CS = np.empty(m)
-    SS = np.empty(m)
-    AX = np.empty(m)  # RK4 sums d1 + 2 d2 + 2 d3 + d4
-    AY = np.empty(m)
-    AT = np.empty(m)
-    W = np.empty((8, m))  # e_x, e_y, e_theta, cos e_theta, v_R, omega_R, two law terms
-    RAW = np.empty((2, m))  # theta_R - theta before wrapping, sin e_theta
-    REF = np.empty((_REF_ROWS, m))  # the reference at the stage time, per robot
-    FIX = np.zeros(m, dtype=np.int64)
-    U = np.empty((2, m))
-    CMD = np.empty((4, m))  # v, omega commanded; v, omega applied
-    SAT = np.zeros(m, dtype=np.bool_)
-    DX = np.empty(m)
-    DY = np.empty(m)
-    NZ = np.zeros((5, m))  # pose noise of the step, cos / sin of its heading part
-    CNT = np.zeros((5, m), dtype=np.int64)
-    G = np.empty((4, 2, m))
-    ACC = np.empty((6, m))
-    FB = np.empty((8, 6))
-    per_robot = ref.shape[2] > 1
-    std = bits.shape[0] == 0
-    R, L, wmax, Rp, Lp = geometry[0], geometry[1], geometry[2], geometry[3], geometry[4]
-    h = dt
-    hh = 0.5 * h
-    h6 = h / 6
-    for k in range(K):
-        j = 2 * k
+    for s0 in range(r0, r1, _BLOCK):
+        # one block of at most _BLOCK robots: its work arrays stay in the cache
+        i0 = s0
+        i1 = min(r1, s0 + _BLOCK)
+        m = i1 - i0
+        X = np.empty(m)
+        Y = np.empty(m)
+        TH = np.empty(m)
         for ii in range(m):
-            # the two libm calls of the step; stages 2-4 rotate them by their small increment
-            th = TH[ii]
-            c = math.cos(th)
-            s = math.sin(th)
-            C1[ii] = c
-            S1[ii] = s
-            XS[ii] = X[ii]
-            YS[ii] = Y[ii]
-            TS[ii] = th
-            CS[ii] = c
-            SS[ii] = s
-        if has_noise:
+            X[ii] = q0[i0 + ii, 0]
+            Y[ii] = q0[i0 + ii, 1]
+            TH[ii] = q0[i0 + ii, 2]
+        C1 = np.empty(m)  # cos / sin of the heading at the start of the step
+        S1 = np.empty(m)
+        XS = np.empty(m)  # the stage's state, its cos / sin
+        YS = np.empty(m)
+        TS = np.empty(m)
+        CS = np.empty(m)
+        SS = np.empty(m)
+        AX = np.empty(m)  # RK4 sums d1 + 2 d2 + 2 d3 + d4
+        AY = np.empty(m)
+        AT = np.empty(m)
+        W = np.empty((8, m))  # e_x, e_y, e_theta, cos e_theta, v_R, omega_R, two law terms
+        RAW = np.empty((2, m))  # theta_R - theta before wrapping, sin e_theta
+        REF = np.empty((_REF_ROWS, m))  # the reference at the stage time, per robot
+        FIX = np.zeros(m, dtype=np.int64)
+        U = np.empty((2, m))
+        CMD = np.empty((4, m))  # v, omega commanded; v, omega applied
+        SAT = np.zeros(m, dtype=np.bool_)
+        DX = np.empty(m)
+        DY = np.empty(m)
+        NZ = np.zeros((5, m))  # pose noise of the step, cos / sin of its heading part
+        CNT = np.zeros((5, m), dtype=np.int64)
+        G = np.empty((4, 2, m))
+        ACC = np.empty((6, m))
+        FB = np.empty((8, 6))
+        per_robot = ref.shape[2] > 1
+        std = bits.shape[0] == 0
+        R, L, wmax, Rp, Lp = geometry[0], geometry[1], geometry[2], geometry[3], geometry[4]
+        h = dt
+        hh = 0.5 * h
+        h6 = h / 6
+        for k in range(K):
+            j = 2 * k
             for ii in range(m):
-                nt = noise[k, i0 + ii, 2]
-                NZ[0, ii] = noise[k, i0 + ii, 0]
-                NZ[1, ii] = noise[k, i0 + ii, 1]
-                NZ[2, ii] = nt
-                NZ[3, ii] = math.cos(nt)
-                NZ[4, ii] = math.sin(nt)
-        for st in range(1 if k == K - 1 else 4):
-            jj = j + (st + 1) // 2
-            # A: measured error, e_theta wrapped, sin / cos e_theta by angle differences.  The
-            # reference's values go through REF first (a broadcast for a shared reference), and
-            # no helper taking arrays is called per robot (each call would cost reference-count
-            # updates, more than the arithmetic).
-            if per_robot:
-                for q in range(9):
-                    for ii in range(m):
-                        REF[q, ii] = ref[q, jj, i0 + ii]
-            else:
-                for q in range(9):
-                    rq = ref[q, jj, 0]
-                    for ii in range(m):
-                        REF[q, ii] = rq
-            for ii in range(m):
-                x, y, th, c, s = XS[ii], YS[ii], TS[ii], CS[ii], SS[ii]
-                if has_noise:
-                    cn, sn = NZ[3, ii], NZ[4, ii]
-                    cm = c * cn - s * sn
-                    sm = s * cn + c * sn
-                    x = x + NZ[0, ii]
-                    y = y + NZ[1, ii]
-                    th = th + NZ[2, ii]
-                    c = cm
-                    s = sm
-                cr, sr = REF[5, ii], REF[6, ii]
-                dx = REF[0, ii] - x
-                dy = REF[1, ii] - y
-                a = REF[2, ii] - th
-                et, ok = _wrap_sel(a)
-                sin_et = sr * c - cr * s
-                W[0, ii] = c * dx + s * dy
-                W[1, ii] = -s * dx + c * dy
-                W[2, ii] = et
-                W[3, ii] = cr * c + sr * s
-                W[4, ii] = REF[3, ii]
-                W[5, ii] = REF[4, ii]
-                W[6, ii] = REF[7, ii]  # classical: k_1; PDC: the grade of omega_R
-                # classical: k_2 sign(v_R); PDC: sinc(e_theta)
-                W[7, ii] = REF[8, ii] if kind == 0 else _sinc_of(et, sin_et)
-                RAW[0, ii] = a
-                RAW[1, ii] = sin_et
-                FIX[ii] = 0 if ok else 1
-            if _flagged(FIX, m):
+                # the two libm calls of the step; stages 2-4 rotate them by their small increment
+                th = TH[ii]
+                c = math.cos(th)
+                s = math.sin(th)
+                C1[ii] = c
+                S1[ii] = s
+                XS[ii] = X[ii]
+                YS[ii] = Y[ii]
+                TS[ii] = th
+                CS[ii] = c
+                SS[ii] = s
+            if has_noise:
                 for ii in range(m):
-                    if FIX[ii]:
-                        et = _wrap(RAW[0, ii])
-                        W[2, ii] = et
-                        if kind != 0:
-                            W[7, ii] = _sinc_of(et, RAW[1, ii])
-            # B: feedback u_B
-            if kind == 0:
+                    nt = noise[k, i0 + ii, 2]
+                    NZ[0, ii] = noise[k, i0 + ii, 0]
+                    NZ[1, ii] = noise[k, i0 + ii, 1]
+                    NZ[2, ii] = nt
+                    NZ[3, ii] = math.cos(nt)
+                    NZ[4, ii] = math.sin(nt)
+            for st in range(1 if k == K - 1 else 4):
+                jj = j + (st + 1) // 2
+                # A: measured error, e_theta wrapped, sin / cos e_theta by angle differences.  The
+                # reference's values go through REF first (a broadcast for a shared reference), and
+                # no helper taking arrays is called per robot (each call would cost reference-count
+                # updates, more than the arithmetic).
+                if per_robot:
+                    for q in range(9):
+                        for ii in range(m):
+                            REF[q, ii] = ref[q, jj, i0 + ii]
+                else:
+                    for q in range(9):
+                        rq = ref[q, jj, 0]
+                        for ii in range(m):
+                            REF[q, ii] = rq
                 for ii in range(m):
-                    U[0, ii] = W[6, ii] * W[0, ii]
-                    U[1, ii] = W[7, ii] * W[1, ii] + W[6, ii] * W[2, ii]
-            elif std:
-                if not per_robot:
-                    _blend_z0(REF[7, 0], F6, FB)
-                _pdc_block_std(m, W, low, high, slack, F6, G, ACC, U, CNT, FB, not per_robot)
-            else:
-                for ii in range(m):
-                    U[0, ii], U[1, ii] = _pdc_gain_g0(
-                        W[6, ii], W[7, ii], W[0, ii], W[1, ii], W[2, ii], W[4, ii], W[5, ii],
-                        low, high, slack, bits, F6, counts, i0 + ii, True)
-            # C: command, the wheel limit of DifferentialDrive.saturate, the plant's geometry
-            for ii in range(m):
-                vc = W[4, ii] * W[3, ii] + U[0, ii]
-                wc = W[5, ii] + U[1, ii]
-                peak = (abs(vc) + L * abs(wc)) / R
-                sat = peak > wmax  # never for wmax = inf
-                sc = wmax / (peak if sat else 1.0)
-                v = vc * sc if sat else vc
-                w = wc * sc if sat else wc
-                if mismatch:
-                    wr_ = (v + L * w) / R
-                    wl_ = (v - L * w) / R
-                    vr_ = wr_ * Rp
-                    vl_ = wl_ * Rp
-                    v = (vr_ + vl_) / 2
-                    w = (vr_ - vl_) / (2 * Lp)
-                CMD[0, ii] = vc
-                CMD[1, ii] = wc
-                CMD[2, ii] = v
-                CMD[3, ii] = w
-                SAT[ii] = sat
-                DX[ii] = v * CS[ii]
-                DY[ii] = v * SS[ii]
-            if st == 0:
-                for ii in range(m):
-                    AX[ii] = DX[ii]
-                    AY[ii] = DY[ii]
-                    AT[ii] = CMD[3, ii]
-                if k % every == 0:
-                    _record(k // every, i0, m, j, per_robot, has_noise, X, Y, TH, C1, S1, W,
-                            CMD, SAT, ref, Rp, Lp, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat)
-            elif st == 3:
-                for ii in range(m):
-                    AX[ii] += DX[ii]
-                    AY[ii] += DY[ii]
-                    AT[ii] += CMD[3, ii]
-            else:
-                for ii in range(m):
-                    AX[ii] += 2 * DX[ii]
-                    AY[ii] += 2 * DY[ii]
-                    AT[ii] += 2 * CMD[3, ii]
-            if st < 3:
-                f = hh if st < 2 else h
-                for ii in range(m):
-                    d = f * CMD[3, ii]
-                    XS[ii] = X[ii] + f * DX[ii]
-                    YS[ii] = Y[ii] + f * DY[ii]
-                    TS[ii] = TH[ii] + d
-                    c, s, ok = _rotate_sel(C1[ii], S1[ii], d)
-                    CS[ii] = c
-                    SS[ii] = s
+                    x, y, th, c, s = XS[ii], YS[ii], TS[ii], CS[ii], SS[ii]
+                    if has_noise:
+                        cn, sn = NZ[3, ii], NZ[4, ii]
+                        cm = c * cn - s * sn
+                        sm = s * cn + c * sn
+                        x = x + NZ[0, ii]
+                        y = y + NZ[1, ii]
+                        th = th + NZ[2, ii]
+                        c = cm
+                        s = sm
+                    cr, sr = REF[5, ii], REF[6, ii]
+                    dx = REF[0, ii] - x
+                    dy = REF[1, ii] - y
+                    a = REF[2, ii] - th
+                    et, ok = _wrap_sel(a)
+                    sin_et = sr * c - cr * s
+                    W[0, ii] = c * dx + s * dy
+                    W[1, ii] = -s * dx + c * dy
+                    W[2, ii] = et
+                    W[3, ii] = cr * c + sr * s
+                    W[4, ii] = REF[3, ii]
+                    W[5, ii] = REF[4, ii]
+                    W[6, ii] = REF[7, ii]  # classical: k_1; PDC: the grade of omega_R
+                    # classical: k_2 sign(v_R); PDC: sinc(e_theta)
+                    W[7, ii] = REF[8, ii] if kind == 0 else _sinc_of(et, sin_et)
+                    RAW[0, ii] = a
+                    RAW[1, ii] = sin_et
                     FIX[ii] = 0 if ok else 1
                 if _flagged(FIX, m):
                     for ii in range(m):
                         if FIX[ii]:
-                            CS[ii], SS[ii] = _rotate(C1[ii], S1[ii], f * CMD[3, ii])
-        if k < K - 1:
+                            et = _wrap(RAW[0, ii])
+                            W[2, ii] = et
+                            if kind != 0:
+                                W[7, ii] = _sinc_of(et, RAW[1, ii])
+                # B: feedback u_B
+                if kind == 0:
+                    for ii in range(m):
+                        U[0, ii] = W[6, ii] * W[0, ii]
+                        U[1, ii] = W[7, ii] * W[1, ii] + W[6, ii] * W[2, ii]
+                elif std:
+                    if not per_robot:
+                        _blend_z0(REF[7, 0], F6, FB)
+                    _pdc_block_std(m, W, low, high, slack, F6, G, ACC, U, CNT, FB, not per_robot)
+                else:
+                    for ii in range(m):
+                        U[0, ii], U[1, ii] = _pdc_gain_g0(
+                            W[6, ii], W[7, ii], W[0, ii], W[1, ii], W[2, ii], W[4, ii], W[5, ii],
+                            low, high, slack, bits, F6, counts, i0 + ii, True)
+                # C: command, the wheel limit of DifferentialDrive.saturate, the plant's geometry
+                for ii in range(m):
+                    vc = W[4, ii] * W[3, ii] + U[0, ii]
+                    wc = W[5, ii] + U[1, ii]
+                    peak = (abs(vc) + L * abs(wc)) / R
+                    sat = peak > wmax  # never for wmax = inf
+                    sc = wmax / (peak if sat else 1.0)
+                    v = vc * sc if sat else vc
+                    w = wc * sc if sat else wc
+                    if mismatch:
+                        wr_ = (v + L * w) / R
+                        wl_ = (v - L * w) / R
+                        vr_ = wr_ * Rp
+                        vl_ = wl_ * Rp
+                        v = (vr_ + vl_) / 2
+                        w = (vr_ - vl_) / (2 * Lp)
+                    CMD[0, ii] = vc
+                    CMD[1, ii] = wc
+                    CMD[2, ii] = v
+                    CMD[3, ii] = w
+                    SAT[ii] = sat
+                    DX[ii] = v * CS[ii]
+                    DY[ii] = v * SS[ii]
+                if st == 0:
+                    for ii in range(m):
+                        AX[ii] = DX[ii]
+                        AY[ii] = DY[ii]
+                        AT[ii] = CMD[3, ii]
+                    if k % every == 0:
+                        _record(k // every, i0, m, j, per_robot, has_noise, X, Y, TH, C1, S1, W,
+                                CMD, SAT, ref, Rp, Lp, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat)
+                elif st == 3:
+                    for ii in range(m):
+                        AX[ii] += DX[ii]
+                        AY[ii] += DY[ii]
+                        AT[ii] += CMD[3, ii]
+                else:
+                    for ii in range(m):
+                        AX[ii] += 2 * DX[ii]
+                        AY[ii] += 2 * DY[ii]
+                        AT[ii] += 2 * CMD[3, ii]
+                if st < 3:
+                    f = hh if st < 2 else h
+                    for ii in range(m):
+                        d = f * CMD[3, ii]
+                        XS[ii] = X[ii] + f * DX[ii]
+                        YS[ii] = Y[ii] + f * DY[ii]
+                        TS[ii] = TH[ii] + d
+                        c, s, ok = _rotate_sel(C1[ii], S1[ii], d)
+                        CS[ii] = c
+                        SS[ii] = s
+                        FIX[ii] = 0 if ok else 1
+                    if _flagged(FIX, m):
+                        for ii in range(m):
+                            if FIX[ii]:
+                                CS[ii], SS[ii] = _rotate(C1[ii], S1[ii], f * CMD[3, ii])
+            if k < K - 1:
+                for ii in range(m):
+                    X[ii] = X[ii] + h6 * AX[ii]
+                    Y[ii] = Y[ii] + h6 * AY[ii]
+                    TH[ii] = TH[ii] + h6 * AT[ii]
+        if kind != 0 and std:
             for ii in range(m):
-                X[ii] = X[ii] + h6 * AX[ii]
-                Y[ii] = Y[ii] + h6 * AY[ii]
-                TH[ii] = TH[ii] + h6 * AT[ii]
-    if kind != 0 and std:
-        for ii in range(m):
-            for q in range(5):
-                counts[i0 + ii, q] += CNT[q, ii]
+                for q in range(5):
+                    counts[i0 + ii, q] += CNT[q, ii]
 
 
 @_jit(inline="always")
@@ -894,31 +928,6 @@ def _pdc_block_std(nb, W, low, high, slack, F6, G, ACC, U, CNT, FB, pre):
         U[1, ii] = -(ACC[3, ii] * ex + ACC[4, ii] * ey + ACC[5, ii] * et)
 
 
-# fmt: off
-@_jit()
-def _loop_serial(kind, params, low, high, slack, bits, F6, ref, q0, noise, has_noise, geometry,
-                 mismatch, dt, K, every, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat, counts):
-    n = q0.shape[0]
-    for b in range((n + _BLOCK - 1) // _BLOCK):
-        _block(b * _BLOCK, min(n, (b + 1) * _BLOCK), kind, params, low, high, slack, bits, F6,
-               ref, q0, noise, has_noise, geometry, mismatch, dt, K, every, o_q, o_qR, o_e,
-               o_ucmd, o_u, o_w, o_sat, counts)
-
-
-@_jit(parallel=True)
-def _loop_parallel(kind, params, low, high, slack, bits, F6, ref, q0, noise, has_noise,
-                   geometry, mismatch, dt, K, every, o_q, o_qR, o_e, o_ucmd, o_u, o_w, o_sat,
-                   counts):
-    n = q0.shape[0]
-    for b in _prange((n + _BLOCK - 1) // _BLOCK):
-        # prange's index may be unsigned; a signed one keeps the index arithmetic integer
-        i0 = np.int64(b) * _BLOCK
-        _block(i0, min(n, i0 + _BLOCK), kind, params, low, high, slack, bits, F6, ref, q0,
-               noise, has_noise, geometry, mismatch, dt, K, every, o_q, o_qR, o_e, o_ucmd, o_u,
-               o_w, o_sat, counts)
-
-
-# fmt: on
 
 
 # fmt: off
@@ -966,31 +975,25 @@ def _pdc_range(i0, i1, e, v_R, omega_R, low, high, slack, bits, F6, out, counts,
         counts[b, q] += t
 
 
-@_jit()
 def _pdc_batch_serial(e, v_R, omega_R, low, high, bits, F6, out):
+    """`_pdc_range` over every row, on one thread, the counts thrown away."""
     counts = np.zeros((1, 5), dtype=np.int64)
-    _pdc_range(0, e.shape[0], e, v_R, omega_R, low, high, np.zeros(4), bits, F6, out, counts, 0)
+    _pdc_range(0, e.shape[0], e, v_R, omega_R, low, high, _ZERO_SLACK, bits, F6, out, counts, 0)
+
+
+_ZERO_SLACK = np.zeros(4)  # never written
 
 
 def _pdc_batch_parallel(e, v_R, omega_R, low, high, bits, F6, out):
-    """`_pdc_batch_threads` on numba's threads when `threads_pay`, else on one thread."""
-    with _threads(threads_pay(e.shape[0], 2048)):
-        _pdc_batch_threads(e, v_R, omega_R, low, high, bits, F6, out)
-
-
-@_jit(parallel=True)
-def _pdc_batch_threads(e, v_R, omega_R, low, high, bits, F6, out):
+    """`_pdc_range` in chunks of `_PDC_CHUNK` rows on threads (`_split`) when `threads_pay`,
+    else on one thread."""
     n = e.shape[0]
-    n_chunks = (n + _PDC_CHUNK - 1) // _PDC_CHUNK
-    counts = np.zeros((n_chunks, 5), dtype=np.int64)
-    slack = np.zeros(4)
-    for b in _prange(n_chunks):
-        i0 = np.int64(b) * _PDC_CHUNK
-        _pdc_range(i0, min(n, i0 + _PDC_CHUNK), e, v_R, omega_R, low, high, slack, bits, F6,
-                   out, counts, b)
+    n_chunks = (n + _PDC_CHUNK - 1) // _PDC_CHUNK if threads_pay(n, 2048) else 1
+    counts = np.zeros((_n_pieces(n_chunks), 5), dtype=np.int64)
+    args = (e, v_R, omega_R, low, high, _ZERO_SLACK, bits, F6, out)
+    _split(_pdc_range, n_chunks, n, _PDC_CHUNK, args, counts)
 
 
-@_jit()
 def _pdc_batch_counted(e, v_R, omega_R, low, high, slack, bits, F6, out, counts):
     """`_pdc_batch_serial` that also counts premise excursions in ``counts (1, 5)``."""
     _pdc_range(0, e.shape[0], e, v_R, omega_R, low, high, slack, bits, F6, out, counts, 0)
@@ -1105,11 +1108,8 @@ def it2_batch(e, v_R, omega_R, P, F6, m, *, parallel=None):
     if parallel is None:
         parallel = threads_pay(n, _IT2_PARALLEL_MIN)
     n_chunks = max(1, (n + _IT2_CHUNK - 1) // _IT2_CHUNK) if parallel else 1
-    counts = np.zeros((n_chunks, 6), dtype=np.int64)
-    if parallel:
-        _it2_batch_parallel(e, v_R, omega_R, P, F6, m, out, counts)
-    else:
-        _it2_range(0, n, e, v_R, omega_R, P, F6, m, out, counts, 0)
+    counts = np.zeros((_n_pieces(n_chunks), 6), dtype=np.int64)
+    _split(_it2_range, n_chunks, n, _IT2_CHUNK, (e, v_R, omega_R, P, F6, float(m), out), counts)
     return out, counts.sum(axis=0)
 
 
@@ -1275,14 +1275,6 @@ def _it2_accumulate(nb, PL, PU, GL, GU, F6, r, ACC):
         ACC[3, ii] += k * f3
         ACC[4, ii] += k * f4
         ACC[5, ii] += k * f5
-
-
-@_jit(parallel=True)
-def _it2_batch_parallel(e, v_R, omega_R, P, F6, m, out, counts):
-    n = e.shape[0]
-    for b in _prange(counts.shape[0]):
-        i0 = np.int64(b) * _IT2_CHUNK
-        _it2_range(i0, min(n, i0 + _IT2_CHUNK), e, v_R, omega_R, P, F6, m, out, counts, b)
 
 
 @_jit()
