@@ -54,30 +54,27 @@ def _batch(pdc, parallel: bool) -> None:
 
 def closed_loop() -> None:
     """The fused RK4 loop (`_block`, one kernel for every number of threads) of the classical
-    and type-1 PDC laws, the generic `PDCLaw` blend and two helpers that tests call on their
-    own (about one half of the compile time)."""
-    from fuzzypdc.robot import _kernels as K
+    and type-1 PDC laws: about 60 % of the compile time, in one kernel."""
     from fuzzypdc.robot.controllers.classical import ClassicalController
     from fuzzypdc.robot.simulation import simulate
 
-    _pdc_law()
     e0 = np.array([[0.1, -0.1, 0.2], [0.0, 0.1, -0.3]])
     pdc = _robot_pdc()
     for ctrl in (ClassicalController(), pdc):
         simulate(_Circle(), ctrl, e0, dt=0.01)
+
+
+def feedback() -> None:
+    """The generic `PDCLaw` blend, two helpers that tests call on their own, the type-1 batch
+    (`_pdc_range`: serial, threaded and monitored alike) and the kernels of
+    `fuzzypdc.robot._kernels.warm_up`: single-state type-1, IT2 batch and single state."""
+    from fuzzypdc.robot import _kernels as K
+
+    _pdc_law()
     if not K.AVAILABLE:
         return
     K._rotate(np.cos(0.5), np.sin(0.5), np.float64(0.1))
     K._sinc_of(np.float64(0.1), np.sin(0.1))
-
-
-def feedback() -> None:
-    """The type-1 batch (`_pdc_range`: serial, threaded and monitored alike) and the kernels of
-    `fuzzypdc.robot._kernels.warm_up`: single-state type-1, IT2 batch and single state."""
-    from fuzzypdc.robot import _kernels as K
-
-    if not K.AVAILABLE:
-        return
     pdc = _robot_pdc()
     _batch(pdc, parallel=False)
 

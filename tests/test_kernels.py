@@ -116,6 +116,58 @@ def test_many_robots_take_the_parallel_loop(monkeypatch, circle):
     _assert_same(fast, slow)
 
 
+def _split_runs(monkeypatch, run):
+    """``run()`` on one thread and split over two (`K._split`), whatever the machine's load."""
+    out = []
+    for many in (False, True):
+        with monkeypatch.context() as m:
+            m.setattr(K, "threads_pay", lambda n, n_min, many=many: many)
+            m.setattr(K, "_n_pieces", lambda n_units, many=many: min(2, n_units) if many else 1)
+            out.append(run())
+    return out
+
+
+def test_pieces_cover_the_rows_in_whole_units(monkeypatch):
+    monkeypatch.setattr(K, "_n_pieces", lambda n_units: min(3, n_units))
+    for n_units, unit, n in [(1, 256, 5), (2, 256, 300), (3, 256, 517), (7, 2048, 13000)]:
+        pieces = K._pieces(n_units, n, unit)
+        assert len(pieces) == min(3, n_units)
+        assert pieces[0][0] == 0 and pieces[-1][1] == n
+        assert all(a[1] == b[0] for a, b in zip(pieces, pieces[1:]))
+        assert all(i0 % unit == 0 and i0 < i1 for i0, i1 in pieces)
+
+
+def test_thread_split_gives_the_one_thread_numbers(monkeypatch, circle):
+    # whole blocks per thread: every robot is computed as on one thread, to the last bit
+    rng = np.random.default_rng(4)
+    e0 = rng.uniform(-1, 1, (3 * K._BLOCK + 7, 3)) * [0.1, 0.1, 0.5]
+    ctrls = []
+
+    def run():
+        ctrls.append(_pdc(omega=(0.2, 1.2)))
+        return simulate(circle, ctrls[-1], e0, dt=0.01, pose_noise_std=[0.01] * 3, seed=2)
+
+    one, two = _split_runs(monkeypatch, run)
+    for name in FIELDS + ("saturated",):
+        np.testing.assert_array_equal(getattr(two, name), getattr(one, name))
+    a, b = ctrls
+    assert a.region_counter.n_outside == b.region_counter.n_outside > 0
+    np.testing.assert_array_equal(
+        a.region_counter.n_outside_per_premise, b.region_counter.n_outside_per_premise
+    )
+    # the type-1 batch in chunks of rows
+    m = a.model
+    e = rng.uniform(-0.3, 0.3, (3 * K._PDC_CHUNK + 11, 3))
+    v_R, omega_R = rng.uniform(0.5, 1.5, len(e)), rng.uniform(0.0, 2.0, len(e))
+    one, two = _split_runs(
+        monkeypatch,
+        lambda: K.pdc_feedback(
+            e, v_R, omega_R, m.low, m.high, m.bits.astype(float), a.F, parallel=True
+        ),
+    )
+    np.testing.assert_array_equal(two, one)
+
+
 def test_region_counter_matches_numpy_path(monkeypatch, circle):
     # a narrow omega_R range that the circle (omega_R = 1) leaves: every evaluation is outside
     ctrl_fast, ctrl_slow = _pdc(omega=(0.2, 0.6)), _pdc(omega=(0.2, 0.6))
