@@ -157,7 +157,7 @@ class PDCController(BlendedGainController):
                     # the slack of PremiseVariable.contains, for the region counter
                     BOUND_RTOL * np.maximum(1.0, np.maximum(np.abs(low), np.abs(high))),
                     _kernels._bits_arg(np.ascontiguousarray(self.model.bits, dtype=float)),
-                    np.ascontiguousarray(self._F_flat),
+                    _kernels._arg(self._F_flat),  # writable: the signature of every caller
                 ),
             )
 
