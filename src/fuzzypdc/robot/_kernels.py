@@ -379,6 +379,8 @@ def _pieces(n_units, n, unit):
 
 
 _POOL = []
+# a forked child inherits the pool object but not its threads: it makes its own
+os.register_at_fork(after_in_child=_POOL.clear)
 
 
 def _pool():
