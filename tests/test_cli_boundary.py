@@ -1,9 +1,13 @@
-"""The CLI's error boundary, through a subprocess as a user runs it.
+"""The CLI's error boundary, as a user meets it.
 
 Every case asserts the exit code, that no traceback is printed, and that the message names the
 input (the option, the file) and what was wrong.  Bad output paths are refused before any work,
-so these cases are quick: none of them reaches a solver.  The signal tests stop the command at a
-point it reports itself (a marker file written from a gate it then waits at), never after a sleep.
+so these cases are quick: none of them reaches a solver.  Each case calls `main` in this process
+(file descriptors 1 and 2 captured, in the case's working folder, without ``FUZZYPDC_DEBUG``);
+`PROCESS_CASES`, one or more of each command, run through a subprocess as well, as a user runs
+them: the process boundary itself (the exit status of ``python -m fuzzypdc.cli``, its streams).
+The signal tests stop the command at a point it reports itself (a marker file written from a
+gate it then waits at), never after a sleep.
 """
 
 from __future__ import annotations
@@ -54,6 +58,29 @@ def _fuzzypdc(argv, cwd, **env) -> subprocess.CompletedProcess:
         timeout=TIMEOUT,
         stdin=subprocess.DEVNULL,
     )
+
+
+@pytest.fixture
+def in_process(monkeypatch, capfd):
+    """``run(argv, cwd)``: `main` called here as ``python -m fuzzypdc.cli`` would call it, the
+    result in a `subprocess.CompletedProcess` (its exit code, and what reached descriptors 1
+    and 2)."""
+
+    def run(argv, cwd, **env) -> subprocess.CompletedProcess:
+        with monkeypatch.context() as m:
+            m.chdir(cwd)
+            m.delenv("FUZZYPDC_DEBUG", raising=False)
+            for name, value in env.items():
+                m.setenv(name, value)
+            capfd.readouterr()
+            try:
+                code = main(list(argv))
+            except SystemExit as exc:  # argparse's exit, re-raised by the boundary
+                code = exc.code
+            out, err = capfd.readouterr()
+        return subprocess.CompletedProcess(argv, code, out, err)
+
+    return run
 
 
 @pytest.fixture
@@ -286,12 +313,36 @@ CASES = {
 }
 
 
+#: The cases that also run through a subprocess: the bare command and argparse's own errors, and
+#: of each command a configuration file or an output path refused.
+PROCESS_CASES = (
+    "no-command",
+    "unknown-global-option",
+    "run-config-binary",
+    "run-out-exists",
+    "reference-config-cusp",
+    "design-decay-nan",
+    "compare-out-exists",
+    "sweep-out-exists",
+    "init-unwritable",
+)
+
+
 @pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
-def test_bad_input_exits_with_a_message_naming_it(case, files):
+def test_bad_input_exits_with_a_message_naming_it(case, files, in_process):
+    _check_bad_input(case, files, in_process)
+
+
+@pytest.mark.parametrize("case", PROCESS_CASES)
+def test_bad_input_exits_the_process_with_a_message_naming_it(case, files):
+    _check_bad_input(case, files, _fuzzypdc)
+
+
+def _check_bad_input(case, files, command) -> None:
     template, code, needles = CASES[case]
     argv = [a.replace("{tmp}", str(files)) for a in template]
     before = _snapshot(files)
-    done = _fuzzypdc(argv, cwd=files / "work")
+    done = command(argv, cwd=files / "work")
     assert done.returncode == code, done.stderr
     assert "Traceback" not in done.stderr, done.stderr
     for needle in needles:
@@ -310,14 +361,14 @@ def _snapshot(root: Path) -> dict:
 
 @pytest.mark.skipif(IS_ROOT, reason="root may write into a read-only folder")
 @pytest.mark.parametrize("command", ["run", "compare", "init"])
-def test_output_under_a_read_only_folder_is_refused_at_once(command, tmp_path):
+def test_output_under_a_read_only_folder_is_refused_at_once(command, tmp_path, in_process):
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o555)
     try:
         target = str(ro / ("s.toml" if command == "init" else "out"))
         argv = [command, target] if command == "init" else [command, "--out", target]
-        done = _fuzzypdc(argv, cwd=tmp_path)
+        done = in_process(argv, cwd=tmp_path)
     finally:
         ro.chmod(0o755)
     assert done.returncode == 2 and "Traceback" not in done.stderr
@@ -383,15 +434,32 @@ sys.exit(main(["reference"]))
         ("PermissionError(13, 'Permission denied', '/some/file')", 1, ["/some/file"]),
     ],
 )
-def test_an_unexpected_error_is_a_paragraph_not_a_traceback(exc, code, needles, tmp_path):
+def test_an_unexpected_error_is_a_paragraph_not_a_traceback(
+    exc, code, needles, tmp_path, monkeypatch, in_process
+):
+    import fuzzypdc.cli.commands.reference as cmd
+
+    def broken(args):
+        raise eval(exc)  # one of the expressions above
+
+    monkeypatch.setattr(cmd, "run", broken)
+    done = in_process(["reference"], cwd=tmp_path)
+    _check_unexpected_error(done, code, needles)
+
+
+def test_an_unexpected_error_ends_the_process_with_a_paragraph(tmp_path):
     done = subprocess.run(
-        [sys.executable, "-c", _BROKEN.format(exc=exc)],
+        [sys.executable, "-c", _BROKEN.format(exc="ZeroDivisionError('x')")],
         env=_env(),
         cwd=tmp_path,
         capture_output=True,
         text=True,
         timeout=TIMEOUT,
     )
+    _check_unexpected_error(done, 1, ["bug", "ZeroDivisionError", "FUZZYPDC_DEBUG"])
+
+
+def _check_unexpected_error(done, code, needles) -> None:
     assert done.returncode == code
     assert "Traceback" not in done.stderr
     for needle in needles:
@@ -399,15 +467,14 @@ def test_an_unexpected_error_is_a_paragraph_not_a_traceback(exc, code, needles, 
     assert len(done.stderr.strip().splitlines()) == 1  # one paragraph
 
 
-def test_fuzzypdc_debug_adds_the_traceback(tmp_path):
-    done = subprocess.run(
-        [sys.executable, "-c", _BROKEN.format(exc="ValueError('boom')")],
-        env=_env(FUZZYPDC_DEBUG="1"),
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-    )
+def test_fuzzypdc_debug_adds_the_traceback(tmp_path, monkeypatch, in_process):
+    import fuzzypdc.cli.commands.reference as cmd
+
+    def broken(args):
+        raise ValueError("boom")
+
+    monkeypatch.setattr(cmd, "run", broken)
+    done = in_process(["reference"], cwd=tmp_path, FUZZYPDC_DEBUG="1")
     assert done.returncode == 1
     assert "bug" in done.stderr and "Traceback" in done.stderr and "boom" in done.stderr
 
@@ -606,11 +673,11 @@ def test_main_in_process_restores_the_signal_handlers(capsys):
 
 
 @pytest.mark.skipif(IS_ROOT, reason="root reads any file")
-def test_an_unreadable_config_is_bad_input(files):
+def test_an_unreadable_config_is_bad_input(files, in_process):
     cfg = files / "secret.toml"
     cfg.write_text("")
     cfg.chmod(0)
-    done = _fuzzypdc(["reference", "--config", str(cfg)], cwd=files / "work")
+    done = in_process(["reference", "--config", str(cfg)], cwd=files / "work")
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "secret.toml" in done.stderr and "cannot read" in done.stderr
 
