@@ -10,15 +10,11 @@ the other side of each boundary (a value on the edge is accepted, a whole float 
 from __future__ import annotations
 
 import dataclasses
-import os
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import fuzzypdc
 from fuzzypdc.errors import ConfigError, InvalidInputError
 from fuzzypdc.study.config import load_config
 
@@ -252,20 +248,22 @@ def test_the_setup_builders_refuse_an_edited_config_naming_the_key():
 # the CLI on bad config files and options: exit 2, no traceback, the input named
 # --------------------------------------------------------------------------------------------
 
-_SRC = str(Path(fuzzypdc.__file__).resolve().parents[1])
 
+def _cli(*args, cwd, monkeypatch, capfd) -> subprocess.CompletedProcess:
+    """`main` in this process, as ``fuzzypdc ARGS`` in ``cwd`` (the process boundary itself is
+    tests/test_cli_boundary.py's): the exit code and what reached descriptors 1 and 2."""
+    from fuzzypdc.cli import main
 
-def _cli(*args, cwd):
-    env = {**os.environ, "PYTHONPATH": _SRC, "FUZZYPDC_NO_JIT": "1"}
-    code = "import sys; from fuzzypdc.cli import main; sys.exit(main())"
-    return subprocess.run(
-        [sys.executable, "-c", code, *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    with monkeypatch.context() as m:
+        m.chdir(cwd)
+        m.delenv("FUZZYPDC_DEBUG", raising=False)
+        capfd.readouterr()
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # argparse's exit, re-raised by the boundary
+            code = exc.code
+        out, err = capfd.readouterr()
+    return subprocess.CompletedProcess(args, code, out, err)
 
 
 CLI_CASES = [
@@ -287,7 +285,7 @@ CLI_CASES = [
     ids=[c[0] for c in CLI_CASES],
 )
 def test_the_cli_refuses_bad_input_with_exit_2_and_no_traceback(
-    tmp_path, command, lines, options, fragment
+    tmp_path, command, lines, options, fragment, monkeypatch, capfd
 ):
     args = [command, *options]
     if lines:
@@ -296,7 +294,7 @@ def test_the_cli_refuses_bad_input_with_exit_2_and_no_traceback(
         args += ["--config", str(cfg)]
     if command == "run":
         args += ["--out", str(tmp_path / "report")]
-    proc = _cli(*args, cwd=tmp_path)
+    proc = _cli(*args, cwd=tmp_path, monkeypatch=monkeypatch, capfd=capfd)
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr + proc.stdout
     assert fragment in proc.stderr
