@@ -51,6 +51,10 @@ def small_config():
     config["controllers"]["names"] = ["classical", "type1"]
     config["comparison"].update(scenarios=["paper_b", "s_curve_noise"], n_initial=1)
     config["simulation"]["dt"] = 0.01
+    # The premise-noise section is computed in this process in both modes, from the type-1
+    # design of the type-1 section (not the worker's): off, as it is no part of what this file
+    # checks (it took 2.8 s of CPU of each study).
+    config["premise_noise"]["enabled"] = False
     return config
 
 
@@ -109,7 +113,9 @@ def test_no_worker_is_started_without_work_for_it(small_config):
     only_here["controllers"]["names"] = ["classical"]
     with _Background(only_here, enabled=True) as jobs:
         assert jobs._pool is None  # neither is one of the worker's controllers
-    with _Background(small_config, enabled=True) as jobs:
+    one_scenario = copy.deepcopy(small_config)  # the worker designs type1 once per scenario
+    one_scenario["comparison"]["scenarios"] = ["paper_b"]
+    with _Background(one_scenario, enabled=True) as jobs:
         assert jobs.feasibility is None  # type2 is not simulated: no map
         assert jobs.compared == ["type1"]
         assert list(jobs.comparison.result().controllers) == ["type1"]
