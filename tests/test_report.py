@@ -89,10 +89,25 @@ def small_config(tmp_path_factory) -> Path:
     return path
 
 
+#: The study of `report`, as ``fuzzypdc run`` computed it (`_SmallStudy.result`).
+class _SmallStudy:
+    result = None
+
+
 @pytest.fixture(scope="module")
 def report(tmp_path_factory, small_config) -> Path:
+    import fuzzypdc.report.study as report_study
+
+    compute = report_study.compute_study
+
+    def recorded(*args, **kwargs):
+        _SmallStudy.result = compute(*args, **kwargs)
+        return _SmallStudy.result
+
     out = tmp_path_factory.mktemp("study") / "report"
-    assert _run("--config", small_config, "--out", out, "--quiet") == 0
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(report_study, "compute_study", recorded)
+        assert _run("--config", small_config, "--out", out, "--quiet") == 0
     return out
 
 
@@ -340,7 +355,7 @@ def test_existing_report_is_kept_without_force(report, small_config, tmp_path, c
     assert (out / "results.json").read_bytes() == before
 
 
-def test_force_replaces_only_after_success(report, small_config, tmp_path, capsys):
+def test_force_replaces_only_after_success(report, small_config, tmp_path, capsys, monkeypatch):
     out = tmp_path / "report"
     shutil.copytree(report, out)
     (out / "mine.txt").write_text("a user's note", encoding="utf-8")
@@ -354,6 +369,15 @@ def test_force_replaces_only_after_success(report, small_config, tmp_path, capsy
     assert sorted(p.name for p in tmp_path.iterdir()) == ["failing.toml", "report"], (
         "a failed run left its temporary folder behind"
     )
+    # The successful run renders the study of `report` (the same configuration) instead of
+    # computing it again: what is checked here is the folder, written and swapped in.
+    import fuzzypdc.report.study as report_study
+
+    def computed(config, *args, **kwargs):
+        assert config == _SmallStudy.result.config
+        return _SmallStudy.result
+
+    monkeypatch.setattr(report_study, "compute_study", computed)
     assert _run("--config", small_config, "--out", out, "--quiet", "--force") == 0
     assert not (out / "mine.txt").exists()
     validate_results(json.loads((out / "results.json").read_text(encoding="utf-8")))
