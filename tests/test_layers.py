@@ -19,6 +19,7 @@ see every import, including those of code paths the other tests never run.
 from __future__ import annotations
 
 import ast
+import functools
 import importlib.util
 import os
 import subprocess
@@ -125,7 +126,11 @@ def _imports(module: str) -> list[tuple[str, int, bool]]:
     return found
 
 
-IMPORTS = {m: _imports(m) for m in MODULES}
+@functools.cache
+def _all_imports() -> dict[str, list[tuple[str, int, bool]]]:
+    """`_imports` of every module, parsed once, when a test first asks (not while pytest
+    collects: every worker collects this file, one runs it)."""
+    return {m: _imports(m) for m in MODULES}
 
 
 def _edge(module: str, target: str, line: int) -> str:
@@ -139,10 +144,10 @@ def test_every_module_has_a_layer():
 
 def test_the_parser_sees_module_and_function_level_imports():
     # known answers on a module that imports at both levels
-    found = {(t, top) for t, _, top in IMPORTS["fuzzypdc.cli.commands.design"]}
+    found = {(t, top) for t, _, top in _all_imports()["fuzzypdc.cli.commands.design"]}
     assert ("fuzzypdc.robot.design", False) in found
     assert ("fuzzypdc.study.config", False) in found
-    found = {(t, top) for t, _, top in IMPORTS["fuzzypdc.ts.it2"]}
+    found = {(t, top) for t, _, top in _all_imports()["fuzzypdc.ts.it2"]}
     assert ("fuzzypdc.ts.model", True) in found
 
 
@@ -150,7 +155,7 @@ def test_no_module_imports_a_higher_layer():
     rank = {name: i for i, name in enumerate(LAYERS)}
     bad = {
         _edge(m, target, line)
-        for m, imports in IMPORTS.items()
+        for m, imports in _all_imports().items()
         for target, line, _ in imports
         if rank[layer(target)] > rank[layer(m)]
     }
@@ -163,7 +168,7 @@ def test_no_module_imports_a_higher_layer():
 def _module_graph() -> dict[str, dict[str, int]]:
     """Module-level import graph; importing ``a.b.c`` also runs the ``a.b`` package's __init__."""
     graph: dict[str, dict[str, int]] = {m: {} for m in MODULES}
-    for m, imports in IMPORTS.items():
+    for m, imports in _all_imports().items():
         for target, line, top in imports:
             if not top:
                 continue
