@@ -624,9 +624,17 @@ def _page_problems(events: list[dict]) -> list[str]:
     return out
 
 
-def inspect_page(html_file: Path, profile: Path) -> dict:
-    """Open ``html_file`` in headless chromium; return its images, logged errors and a PNG."""
-    browser = DevTools(_chromium(), profile)
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    """One headless chromium for the module's pages (`inspect_page` opens each in a new tab)."""
+    devtools = DevTools(_chromium(), tmp_path_factory.mktemp("chromium-profile"))
+    yield devtools
+    devtools.close()
+
+
+def inspect_page(html_file: Path, browser: DevTools) -> dict:
+    """Open ``html_file`` in a new tab of ``browser``; return its images, the errors that tab
+    logged and a PNG."""
     try:
         target = browser.send("Target.createTarget", {"url": "about:blank"})["targetId"]
         attached = browser.send("Target.attachToTarget", {"targetId": target, "flatten": True})
@@ -660,12 +668,13 @@ def inspect_page(html_file: Path, profile: Path) -> dict:
                 session=session,
             )["data"]
         )
-        page["problems"] = _page_problems(browser.events)
+        page["problems"] = _page_problems(
+            [ev for ev in browser.events if ev.get("sessionId") == session]
+        )
+        browser.send("Target.closeTarget", {"targetId": target})
         return page
     except (TimeoutError, ConnectionError, RuntimeError) as exc:
         pytest.fail(f"driving chromium failed: {exc}\nchromium stderr:\n{browser.close()}")
-    finally:
-        browser.close()
 
 
 def _check_page(page: dict) -> None:
@@ -681,15 +690,15 @@ def _check_page(page: dict) -> None:
     assert page["png"].startswith(PNG_MAGIC) and len(page["png"]) > 10_000, "not a PNG"
 
 
-def test_report_opens_in_chromium(report, tmp_path):
-    _check_page(inspect_page(report / "report.html", tmp_path / "profile"))
+def test_report_opens_in_chromium(report, browser):
+    _check_page(inspect_page(report / "report.html", browser))
 
 
-def test_report_of_a_configured_path_opens_and_fits_in_chromium(custom_report, tmp_path):
-    _check_page(inspect_page(custom_report / "report.html", tmp_path / "profile"))
+def test_report_of_a_configured_path_opens_and_fits_in_chromium(custom_report, browser):
+    _check_page(inspect_page(custom_report / "report.html", browser))
 
 
-def test_browser_check_sees_broken_images_and_errors(tmp_path):
+def test_browser_check_sees_broken_images_and_errors(tmp_path, browser):
     """The harness itself: a page with a missing image and a console error is caught."""
     bad = tmp_path / "bad.html"
     bad.write_text(
@@ -698,25 +707,26 @@ def test_browser_check_sees_broken_images_and_errors(tmp_path):
         "<script>console.error('boom')</script></body></html>",
         encoding="utf-8",
     )
-    page = inspect_page(bad, tmp_path / "profile")
+    page = inspect_page(bad, browser)
     assert [im["width"] for im in page["images"]] == [0]
     assert any("boom" in p for p in page["problems"]), page["problems"]
     assert page["png"].startswith(PNG_MAGIC)
 
 
-def test_browser_check_sees_a_table_wider_than_the_page(tmp_path):
+def test_browser_check_sees_a_table_wider_than_the_page(tmp_path, browser):
     """The harness: a 3000 px table overflows unless it sits in a scrolling box."""
     cells = "".join(f"<td>{'x' * 40}</td>" for _ in range(12))
     wide = f"<table style='width:3000px'><caption>wide</caption><tr>{cells}</tr></table>"
     page_file = tmp_path / "wide.html"
     page_file.write_text(f"<!doctype html><title>w</title><body>{wide}</body>", encoding="utf-8")
-    problems = _layout_problems(inspect_page(page_file, tmp_path / "p1")["layout"])
+    problems = _layout_problems(inspect_page(page_file, browser)["layout"])
     assert any("'wide'" in p for p in problems) and any("page is" in p for p in problems)
-    page_file.write_text(
+    scrolled = tmp_path / "scrolled.html"  # another file: no cached copy of the first
+    scrolled.write_text(
         f"<!doctype html><title>w</title><body><div style='overflow-x:auto'>{wide}</div></body>",
         encoding="utf-8",
     )
-    assert _layout_problems(inspect_page(page_file, tmp_path / "p2")["layout"]) == []
+    assert _layout_problems(inspect_page(scrolled, browser)["layout"]) == []
 
 
 def test_a_missing_browser_is_installed_or_skipped_with_the_reason(monkeypatch):
