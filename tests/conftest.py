@@ -19,14 +19,17 @@ import pytest
 #: its own order.
 LONG_FILES = (
     "test_verdicts.py",
-    "test_examples.py",
     "test_report.py",
-    "test_card.py",
-    "test_bad_input.py",
-    "test_certify_controllers.py",
-    "test_auto_pdc.py",
+    "test_examples.py",
     "test_parametric_it2.py",
+    "test_certify_controllers.py",
+    "test_study_background.py",
+    "test_backends.py",
     "test_sweep_points.py",
+    "test_cli_boundary.py",
+    "test_cost_lift.py",
+    "test_card.py",
+    "test_auto_pdc.py",
 )
 
 
