@@ -91,6 +91,49 @@ def pytest_collection_modifyitems(session, config, items):
     items.sort(key=lambda item: rank.get(item.path.name, len(LONG_FILES)))  # stable sort
 
 
+@pytest.fixture(scope="session")
+def default_study():
+    """``(config, setup, box, options)`` of the default study (`load_config(None)`): read only."""
+    from fuzzypdc.study.config import load_config, type1_options
+    from fuzzypdc.study.setup import study_setup
+
+    config = load_config(None)
+    box, opts = type1_options(config["type1"])
+    return config, study_setup(config), box, opts
+
+
+@pytest.fixture(scope="session")
+def default_type1_design(default_study):
+    """The default study's type-1 design (`design_type1`, path (a), its objective): read only,
+    shared by test_card and test_codegen when one worker runs both."""
+    from fuzzypdc.robot.design import design_type1
+
+    _, setup, box, opts = default_study
+    return design_type1(setup.reference, e0=setup.e0, box=box, name="type1", **opts)
+
+
+@pytest.fixture(scope="session")
+def default_family_design(default_study):
+    """The default study's type-1 / type-2 family design (`design_family_controllers` at the
+    study's grid, weight and pole radius, no decay-rate search): read only, shared like
+    `default_type1_design`."""
+    from fuzzypdc.study.robustness import DEFAULT_POLE_RADIUS, design_family_controllers
+    from fuzzypdc.study.setup import uncertainty_from_config
+
+    config, setup, box, opts = default_study
+    return design_family_controllers(
+        setup.reference,
+        uncertainty_from_config(config, setup.reference),
+        e0=setup.e0,
+        box=box,
+        options=opts,
+        n_grid=int(config["type2"]["n_grid"]),
+        weight_m=float(config["type2"]["weight_m"]),
+        max_decay=False,
+        pole_radius=DEFAULT_POLE_RADIUS,
+    )
+
+
 @dataclass(frozen=True)
 class _Sample:
     t: np.ndarray

@@ -23,44 +23,22 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 
 @pytest.fixture(scope="module")
-def study():
-    from fuzzypdc.study.config import load_config, type1_options
-    from fuzzypdc.study.setup import study_setup
-
-    config = load_config(None)
-    setup = study_setup(config)
-    box, opts = type1_options(config["type1"])
-    return config, setup, box, opts
+def study(default_study):
+    return default_study
 
 
 @pytest.fixture(scope="module")
-def type1(study, tmp_path_factory):
-    from fuzzypdc.robot.design import design_type1
-
-    _, setup, box, opts = study
-    rd = design_type1(setup.reference, e0=setup.e0, box=box, name="type1", **opts)
+def type1(default_type1_design, tmp_path_factory):
+    rd = default_type1_design
     card = controller_card(rd, name="type1")
     path = write_card(card, tmp_path_factory.mktemp("cards") / "type1.json")
     return rd.controller(), card, path
 
 
 @pytest.fixture(scope="module")
-def it2(study, tmp_path_factory):
-    from fuzzypdc.study.robustness import DEFAULT_POLE_RADIUS, design_family_controllers
-    from fuzzypdc.study.setup import uncertainty_from_config
-
-    config, setup, box, opts = study
-    fd = design_family_controllers(
-        setup.reference,
-        uncertainty_from_config(config, setup.reference),
-        e0=setup.e0,
-        box=box,
-        options=opts,
-        n_grid=int(config["type2"]["n_grid"]),
-        weight_m=float(config["type2"]["weight_m"]),
-        max_decay=False,
-        pole_radius=DEFAULT_POLE_RADIUS,
-    )
+def it2(study, default_family_design, tmp_path_factory):
+    _, setup, box, _ = study
+    fd = default_family_design
     d2, model = fd.designs["type2"], fd.models["type2"]
     card = controller_card(d2, name="type2", model=model, box=box, e0=setup.e0)
     path = write_card(card, tmp_path_factory.mktemp("cards") / "type2.json")

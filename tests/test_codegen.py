@@ -8,7 +8,6 @@ default study: to 1e-12 in double, 1e-5 relative in float.
 
 from __future__ import annotations
 
-import copy
 import ctypes
 import re
 import shutil
@@ -29,29 +28,10 @@ N_STATES = 100_000
 
 
 @pytest.fixture(scope="module")
-def designs():
+def designs(default_type1_design, default_family_design):
     """The type-1 (path (a), the study's default objective) and IT2 controllers of the study."""
-    from fuzzypdc.robot.design import design_type1
-    from fuzzypdc.study.config import DEFAULT_CONFIG, type1_options
-    from fuzzypdc.study.robustness import design_family_controllers
-    from fuzzypdc.study.setup import study_setup, uncertainty_from_config
-
-    config = copy.deepcopy(DEFAULT_CONFIG)
-    setup = study_setup(config)
-    box, opts = type1_options(config["type1"])
-    rd = design_type1(setup.reference, e0=setup.e0, box=box, name="type1", **opts)
+    rd, fd = default_type1_design, default_family_design
     assert rd.design.certified
-    cfg2 = config["type2"]
-    fd = design_family_controllers(
-        setup.reference,
-        uncertainty_from_config(config, setup.reference),
-        e0=setup.e0,
-        box=box,
-        options=opts,
-        n_grid=int(cfg2["n_grid"]),
-        weight_m=float(cfg2["weight_m"]),
-        max_decay=False,
-    )
     assert fd.certified("type2")
     return {"type1": rd.controller(), "it2": fd.controller("type2")}
 
