@@ -1,16 +1,7 @@
-"""The numbered scripts in examples/ run headless and print what they promise.
-
-Each example runs in a process of its own, as ``python examples/NN_name.py OUT`` in an empty
-working folder.  `REAL_PROCESS` start a new interpreter each; the others are forked, one at a
-time, from one interpreter that has imported numpy, scipy, matplotlib, cvxpy and fuzzypdc once
-for the module (`_RUNNER`): the child runs the script as ``__main__`` with its own argv, working
-folder, standard streams and interpreter exit (atexit, threads), and its exit status is the
-script's; only the imports are not paid again (about 1.7 s of CPU per script).
-"""
+"""The numbered scripts in examples/ run headless and print what they promise."""
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -59,113 +50,18 @@ def test_every_example_is_tested():
     assert sorted(p.name for p in EXAMPLES.glob("[0-9][0-9]_*.py")) == sorted(CASES)
 
 
-#: Examples started as a new interpreter (the cheapest, and the sweep whose pool starts its own
-#: processes); the others are forked from `_RUNNER`.
-REAL_PROCESS = ("01_reference_signals.py", "05_sweep.py")
-
-#: The interpreter the other examples are forked from.  It reads one request per line from
-#: stdin (JSON: script, argv, cwd, files for stdout and stderr), forks, and answers one line
-#: with the child's exit status.  The child leaves the loop: it runs the script with
-#: `runpy.run_path` as ``__main__`` and then exits as the interpreter would after the script
-#: (an uncaught exception: traceback and status 1; `SystemExit`: its status).
-_RUNNER = """
-import json, os, runpy, signal, sys, time
-import numpy, scipy.integrate, scipy.linalg, matplotlib.pyplot, cvxpy, fuzzypdc
-import fuzzypdc.synthesis, fuzzypdc.robot.simulation, fuzzypdc.pdc
-try:
-    import control
-except ImportError:
-    pass
-
-def serve():
-    for line in sys.stdin:
-        job = json.loads(line)
-        sys.stdout.flush()
-        sys.stderr.flush()
-        pid = os.fork()
-        if pid == 0:
-            return job
-        deadline = time.monotonic() + job["timeout"]
-        while True:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                code = os.waitstatus_to_exitcode(status)
-                break
-            if time.monotonic() > deadline:
-                os.kill(pid, signal.SIGKILL)
-                os.waitpid(pid, 0)
-                code = "timeout"
-                break
-            time.sleep(0.01)
-        print(json.dumps(code), flush=True)
-    sys.exit(0)
-
-job = serve()
-null = os.open(os.devnull, os.O_RDONLY)
-os.dup2(null, 0)
-sys.stdin = open(0, closefd=False)
-for fd, name in ((1, "stdout"), (2, "stderr")):
-    os.dup2(os.open(job[name], os.O_WRONLY | os.O_CREAT | os.O_TRUNC), fd)
-os.chdir(job["cwd"])
-sys.argv = job["argv"]
-sys.path[0] = os.path.dirname(job["argv"][0])
-del job, null
-runpy.run_path(sys.argv[0], run_name="__main__")
-"""
-
-
-@pytest.fixture(scope="module")
-def forked(tmp_path_factory):
-    """``run(argv, cwd)``: the script ``argv[0]`` forked from `_RUNNER`, as a
-    `subprocess.CompletedProcess`."""
-    logs = tmp_path_factory.mktemp("example-streams")
-    runner = subprocess.Popen(
-        [sys.executable, "-c", _RUNNER],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-        cwd=logs,
-        env=dict(os.environ, MPLBACKEND="Agg"),
-    )
-
-    def run(argv, cwd) -> subprocess.CompletedProcess:
-        out, err = logs / "stdout", logs / "stderr"
-        job = {"argv": argv, "cwd": str(cwd), "stdout": str(out), "stderr": str(err)}
-        runner.stdin.write(json.dumps({**job, "timeout": TIMEOUT}) + "\n")
-        runner.stdin.flush()
-        answer = runner.stdout.readline()
-        assert answer, f"the example runner ended (exit {runner.poll()})"
-        code = json.loads(answer)
-        assert code != "timeout", f"{argv[0]} took more than {TIMEOUT} s"
-        return subprocess.CompletedProcess(argv, code, out.read_text(), err.read_text())
-
-    yield run
-    runner.stdin.close()
-    try:
-        runner.wait(timeout=TIMEOUT)
-    finally:
-        if runner.poll() is None:
-            runner.kill()
-            runner.wait()
-
-
-def _real(argv, cwd) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, *argv],
+@pytest.mark.slow
+@pytest.mark.parametrize("script", sorted(CASES))
+def test_example_runs(script, tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), str(tmp_path / "out")],
         capture_output=True,
         text=True,
         timeout=TIMEOUT,
-        cwd=cwd,
-        env=dict(os.environ, MPLBACKEND="Agg"),
+        cwd=tmp_path,  # an example that wrote into its working folder would not touch the repo
+        env=env,
     )
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("script", sorted(CASES))
-def test_example_runs(script, tmp_path, request):
-    start = _real if script in REAL_PROCESS else request.getfixturevalue("forked")
-    # an example that wrote into its working folder would not touch the repo
-    proc = start([str(EXAMPLES / script), str(tmp_path / "out")], cwd=tmp_path)
     assert proc.returncode == 0, f"{script} failed:\n{proc.stdout}\n{proc.stderr}"
     for expected in CASES[script]:
         assert expected in proc.stdout, f"{script}: {expected!r} not printed:\n{proc.stdout}"
