@@ -89,10 +89,25 @@ def small_config(tmp_path_factory) -> Path:
     return path
 
 
+#: The study of `report`, as ``fuzzypdc run`` computed it (`_SmallStudy.result`).
+class _SmallStudy:
+    result = None
+
+
 @pytest.fixture(scope="module")
 def report(tmp_path_factory, small_config) -> Path:
+    import fuzzypdc.report.study as report_study
+
+    compute = report_study.compute_study
+
+    def recorded(*args, **kwargs):
+        _SmallStudy.result = compute(*args, **kwargs)
+        return _SmallStudy.result
+
     out = tmp_path_factory.mktemp("study") / "report"
-    assert _run("--config", small_config, "--out", out, "--quiet") == 0
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(report_study, "compute_study", recorded)
+        assert _run("--config", small_config, "--out", out, "--quiet") == 0
     return out
 
 
@@ -340,7 +355,7 @@ def test_existing_report_is_kept_without_force(report, small_config, tmp_path, c
     assert (out / "results.json").read_bytes() == before
 
 
-def test_force_replaces_only_after_success(report, small_config, tmp_path, capsys):
+def test_force_replaces_only_after_success(report, small_config, tmp_path, capsys, monkeypatch):
     out = tmp_path / "report"
     shutil.copytree(report, out)
     (out / "mine.txt").write_text("a user's note", encoding="utf-8")
@@ -354,6 +369,15 @@ def test_force_replaces_only_after_success(report, small_config, tmp_path, capsy
     assert sorted(p.name for p in tmp_path.iterdir()) == ["failing.toml", "report"], (
         "a failed run left its temporary folder behind"
     )
+    # The successful run renders the study of `report` (the same configuration) instead of
+    # computing it again: what is checked here is the folder, written and swapped in.
+    import fuzzypdc.report.study as report_study
+
+    def computed(config, *args, **kwargs):
+        assert config == _SmallStudy.result.config
+        return _SmallStudy.result
+
+    monkeypatch.setattr(report_study, "compute_study", computed)
     assert _run("--config", small_config, "--out", out, "--quiet", "--force") == 0
     assert not (out / "mine.txt").exists()
     validate_results(json.loads((out / "results.json").read_text(encoding="utf-8")))
@@ -600,9 +624,17 @@ def _page_problems(events: list[dict]) -> list[str]:
     return out
 
 
-def inspect_page(html_file: Path, profile: Path) -> dict:
-    """Open ``html_file`` in headless chromium; return its images, logged errors and a PNG."""
-    browser = DevTools(_chromium(), profile)
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    """One headless chromium for the module's pages (`inspect_page` opens each in a new tab)."""
+    devtools = DevTools(_chromium(), tmp_path_factory.mktemp("chromium-profile"))
+    yield devtools
+    devtools.close()
+
+
+def inspect_page(html_file: Path, browser: DevTools) -> dict:
+    """Open ``html_file`` in a new tab of ``browser``; return its images, the errors that tab
+    logged and a PNG."""
     try:
         target = browser.send("Target.createTarget", {"url": "about:blank"})["targetId"]
         attached = browser.send("Target.attachToTarget", {"targetId": target, "flatten": True})
@@ -636,12 +668,13 @@ def inspect_page(html_file: Path, profile: Path) -> dict:
                 session=session,
             )["data"]
         )
-        page["problems"] = _page_problems(browser.events)
+        page["problems"] = _page_problems(
+            [ev for ev in browser.events if ev.get("sessionId") == session]
+        )
+        browser.send("Target.closeTarget", {"targetId": target})
         return page
     except (TimeoutError, ConnectionError, RuntimeError) as exc:
         pytest.fail(f"driving chromium failed: {exc}\nchromium stderr:\n{browser.close()}")
-    finally:
-        browser.close()
 
 
 def _check_page(page: dict) -> None:
@@ -657,15 +690,15 @@ def _check_page(page: dict) -> None:
     assert page["png"].startswith(PNG_MAGIC) and len(page["png"]) > 10_000, "not a PNG"
 
 
-def test_report_opens_in_chromium(report, tmp_path):
-    _check_page(inspect_page(report / "report.html", tmp_path / "profile"))
+def test_report_opens_in_chromium(report, browser):
+    _check_page(inspect_page(report / "report.html", browser))
 
 
-def test_report_of_a_configured_path_opens_and_fits_in_chromium(custom_report, tmp_path):
-    _check_page(inspect_page(custom_report / "report.html", tmp_path / "profile"))
+def test_report_of_a_configured_path_opens_and_fits_in_chromium(custom_report, browser):
+    _check_page(inspect_page(custom_report / "report.html", browser))
 
 
-def test_browser_check_sees_broken_images_and_errors(tmp_path):
+def test_browser_check_sees_broken_images_and_errors(tmp_path, browser):
     """The harness itself: a page with a missing image and a console error is caught."""
     bad = tmp_path / "bad.html"
     bad.write_text(
@@ -674,25 +707,26 @@ def test_browser_check_sees_broken_images_and_errors(tmp_path):
         "<script>console.error('boom')</script></body></html>",
         encoding="utf-8",
     )
-    page = inspect_page(bad, tmp_path / "profile")
+    page = inspect_page(bad, browser)
     assert [im["width"] for im in page["images"]] == [0]
     assert any("boom" in p for p in page["problems"]), page["problems"]
     assert page["png"].startswith(PNG_MAGIC)
 
 
-def test_browser_check_sees_a_table_wider_than_the_page(tmp_path):
+def test_browser_check_sees_a_table_wider_than_the_page(tmp_path, browser):
     """The harness: a 3000 px table overflows unless it sits in a scrolling box."""
     cells = "".join(f"<td>{'x' * 40}</td>" for _ in range(12))
     wide = f"<table style='width:3000px'><caption>wide</caption><tr>{cells}</tr></table>"
     page_file = tmp_path / "wide.html"
     page_file.write_text(f"<!doctype html><title>w</title><body>{wide}</body>", encoding="utf-8")
-    problems = _layout_problems(inspect_page(page_file, tmp_path / "p1")["layout"])
+    problems = _layout_problems(inspect_page(page_file, browser)["layout"])
     assert any("'wide'" in p for p in problems) and any("page is" in p for p in problems)
-    page_file.write_text(
+    scrolled = tmp_path / "scrolled.html"  # another file: no cached copy of the first
+    scrolled.write_text(
         f"<!doctype html><title>w</title><body><div style='overflow-x:auto'>{wide}</div></body>",
         encoding="utf-8",
     )
-    assert _layout_problems(inspect_page(page_file, tmp_path / "p2")["layout"]) == []
+    assert _layout_problems(inspect_page(scrolled, browser)["layout"]) == []
 
 
 def test_a_missing_browser_is_installed_or_skipped_with_the_reason(monkeypatch):
