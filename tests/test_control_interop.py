@@ -21,13 +21,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.linalg import solve_continuous_are
 
-ct = pytest.importorskip("control")
-
-from scipy.linalg import solve_continuous_are  # noqa: E402
-
-from fuzzypdc.errors import InvalidInputError  # noqa: E402
-from fuzzypdc.interop.control import (  # noqa: E402
+from fuzzypdc.errors import InvalidInputError
+from fuzzypdc.interop.control import (
     LQR_NOTE,
     closed_loop_nlsys,
     compare_with_lqr,
@@ -37,9 +34,31 @@ from fuzzypdc.interop.control import (  # noqa: E402
     local_models,
     plant_nlsys,
 )
-from fuzzypdc.pdc import PDCLaw, simulate_closed_loop  # noqa: E402
-from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel  # noqa: E402
-from fuzzypdc.ts.model import PremiseVariable, TSModel  # noqa: E402
+from fuzzypdc.pdc import PDCLaw, simulate_closed_loop
+from fuzzypdc.ts.it2 import IT2Premise, IT2TSModel
+from fuzzypdc.ts.model import PremiseVariable, TSModel
+
+
+class _Control:
+    """``control`` (python-control), imported when a test first uses it, not when the file is
+    collected: every xdist worker collects this file (the import is a second of CPU), one
+    runs it."""
+
+    def __getattr__(self, name):
+        if name.startswith("_"):  # pytest's collection probes objects for such names
+            raise AttributeError(name)
+        return getattr(pytest.importorskip("control"), name)
+
+
+ct = _Control()
+
+
+@pytest.fixture(autouse=True)
+def _python_control():
+    """Every test of this file is skipped without python-control, as the module-level
+    ``importorskip`` did (the tests that do not touch ``ct`` call the interop, which needs it)."""
+    pytest.importorskip("control")
+
 
 #: Central differences with the default step against an analytic Jacobian.
 JAC_TOL = 1e-6
