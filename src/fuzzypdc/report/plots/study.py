@@ -48,7 +48,8 @@ def save_figure(fig: Figure, stem, *, formats=("png", "svg"), dpi: int = 110) ->
 
     Each file is ``savefig(..., dpi=dpi, bbox_inches="tight")``, but the layout and the tight
     box are computed once, on the first format's renderer, instead of once per format: the
-    formats then show the same crop of the same layout, and each is drawn once.
+    formats then show the same crop of the same layout, and each is drawn once (no layout
+    draw of its own before printing).
     """
     from pathlib import Path
 
@@ -79,11 +80,21 @@ def save_figure(fig: Figure, stem, *, formats=("png", "svg"), dpi: int = 110) ->
             fig.set_canvas(original)
         if bbox != "tight" and engine is not None:
             fig.set_layout_engine("none")  # laid out above: every format keeps that layout
+    # With the layout done and the box given, `savefig` would still draw the figure once more
+    # before printing (it does so whenever the figure has a layout engine, even the inert
+    # "none" placeholder): without an engine while printing, each format is drawn once.
+    laid_out = bbox != "tight"
+    kept = fig._layout_engine
     out = []
-    for fmt in formats:
-        path = stem.with_suffix("." + fmt)
-        fig.savefig(path, dpi=dpi, bbox_inches=bbox)
-        out.append(path)
+    try:
+        if laid_out:
+            fig._layout_engine = None
+        for fmt in formats:
+            path = stem.with_suffix("." + fmt)
+            fig.savefig(path, dpi=dpi, bbox_inches=bbox)
+            out.append(path)
+    finally:
+        fig._layout_engine = kept
     return out
 
 
