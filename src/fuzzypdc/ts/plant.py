@@ -380,6 +380,10 @@ class NonlinearPlant:
             return np.full((N, m), float(arr))
         if m == 1 and arr.shape == lead and arr.ndim == 1:
             return arr.reshape(N, 1)
+        if arr.shape == lead + (m,):  # one input per state: nothing to broadcast
+            out = arr.reshape(N, m)
+            out.flags.writeable = False  # read-only, as the broadcast view below
+            return out
         try:
             return np.broadcast_to(arr, lead + (m,)).reshape(N, m)
         except ValueError:
