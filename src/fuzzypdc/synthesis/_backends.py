@@ -74,6 +74,12 @@ class CvxpyBackend:
     The vertex matrices (when the statement takes them), the decay rate and the margin are
     parameters, so a new model of the same size, a bisection step or a margin retry re-solves
     without re-compiling.
+
+    For Clarabel each block is handed to cvxpy in the solver's own triangular (``svec``) form,
+    written as cvxpy's ``ExactCone2Cone`` writes a PSD constraint for Clarabel (`_svec_form`):
+    the same conic data, without that reduction's walk over every block's expression tree (a
+    third of the compile time).  Other solvers (SCS, which takes the other triangle) get the
+    plain PSD constraints, and so does a cvxpy without the svec form.
     """
 
     def __init__(self, statement) -> None:
@@ -110,6 +116,8 @@ class CvxpyBackend:
         else:
             objective = cp.Minimize(cp.sum(goal))
         self.problem = cp.Problem(objective, cons)
+        svec = _svec_form(cons, "CLARABEL")
+        self._problems = {"CLARABEL": cp.Problem(objective, svec)} if svec is not None else {}
         self.build_time = time.perf_counter() - t0
 
     def solve(self, A, B, alpha: float, margin: float, solver: str = "CLARABEL") -> Answer:
@@ -125,13 +133,14 @@ class CvxpyBackend:
         if solver == "SCS":
             settings = dict(SCS_SETTINGS)
         label = f"{solver} (cvxpy)"
+        problem = self._problems.get(solver, self.problem)
         t0 = time.perf_counter()
         try:
             # cvxpy warns on an inaccurate solve; the status is recorded and acted on instead
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver=solver, warm_start=False, **settings)
-            native = str(self.problem.status)
+                problem.solve(solver=solver, warm_start=False, **settings)
+            native = str(problem.status)
         except cp.error.SolverError as exc:
             return Answer(
                 label, FAILED, f"solver error: {exc}", solve_time=time.perf_counter() - t0
@@ -142,6 +151,35 @@ class CvxpyBackend:
             return Answer(label, outcome, native, solve_time=dt)
         values = {name: np.asarray(v.value, dtype=float) for name, v in self._vars.items()}
         return Answer(label, outcome, native, self.statement.point(values), dt)
+
+
+def _svec_form(constraints, solver: str):
+    """The PSD ``constraints`` in ``solver``'s ``svec`` form, or None where cvxpy has none.
+
+    Each ``PSD(Z)`` becomes ``SvecPSD(F vec(Z))`` with ``F`` the matrix that cvxpy's
+    ``ExactCone2Cone`` reduction builds for that solver (`cvxpy.utilities.psd_utils`: its
+    triangle, its sqrt 2 scaling), so the compiled problem is the one cvxpy would compile from
+    ``constraints``; only the reduction's copy of every expression tree is saved.  None on a
+    cvxpy without that form (before 1.9) or a solver that does not declare its triangle.
+    """
+    import cvxpy as cp
+
+    try:
+        from cvxpy.constraints import SvecPSD
+        from cvxpy.reductions.solvers.defines import SOLVER_MAP_CONIC
+        from cvxpy.utilities.psd_utils import psd_format_mat
+    except ImportError:
+        return None
+    solver_cls = SOLVER_MAP_CONIC.get(solver)
+    kind = getattr(solver_cls, "PSD_TRIANGLE_KIND", None)
+    scaled = getattr(solver_cls, "PSD_SQRT2_SCALING", None)
+    if kind is None or scaled is None:
+        return None
+    out = []
+    for con in constraints:
+        Z = con.args[0]
+        out.append(SvecPSD(psd_format_mat(con, kind, scaled) @ cp.vec(Z, order="F"), n=Z.shape[0]))
+    return out
 
 
 class ConicBackend:
