@@ -23,7 +23,7 @@ from fuzzypdc.synthesis import (
     certify,
     synthesize,
 )
-from fuzzypdc.synthesis._backends import ConicBackend
+from fuzzypdc.synthesis._backends import ConicBackend, CvxpyBackend
 from fuzzypdc.synthesis.conditions import Conditions, Variables, families
 
 DECAY_TOL = 1e-3  # [1/s] bisection tolerance
@@ -338,3 +338,30 @@ def test_a_64_rule_model_is_certified_on_the_conic_path_and_rechecked():
         for j in (0, 40):
             G = A[i] - B[i] @ d.F[j] + A[j] - B[j] @ d.F[i]
             assert np.linalg.eigvalsh(G.T @ Xinv + Xinv @ G + 0.4 * Xinv).max() < 0
+
+
+@pytest.mark.parametrize(
+    "opts",
+    [
+        {"conditions": "tuan", "decay_rate": 0.3},
+        {"objective": "guaranteed-cost", "Q": np.eye(3), "R": np.eye(2), "e0": E0},
+        {"e0": E0, "input_bound": 3.0, "region_box": [1.0, 2.0, 3.0]},
+        {"pole_region": [Strip(0.3), Disc(2.0, 9.0), Cone(1.0)]},
+    ],
+)
+def test_the_svec_form_compiles_to_cvxpys_own_clarabel_data(opts):
+    """The blocks handed to cvxpy in Clarabel's svec form compile to the very data cvxpy
+    compiles from the PSD constraints (A, b, c bit for bit, the same cones)."""
+    be = CvxpyBackend(Conditions(SynthesisOptions(3, 3, 2, **opts)))
+    if "CLARABEL" not in be._problems:
+        pytest.skip("this cvxpy has no svec form of a PSD constraint")
+    model = random_model(r=3, n=3, m=2, seed=11)
+    for i in range(3):
+        be.A[i].value, be.B[i].value = model.A[i], model.B[i]
+    be.alpha.value, be.eps.value = 0.25, 1e-6
+    plain, _, _ = be.problem.get_problem_data("CLARABEL")
+    svec, _, _ = be._problems["CLARABEL"].get_problem_data("CLARABEL")
+    assert str(plain["dims"]) == str(svec["dims"])
+    np.testing.assert_array_equal(plain["c"], svec["c"])
+    np.testing.assert_array_equal(plain["b"], svec["b"])
+    assert (plain["A"] != svec["A"]).nnz == 0 and plain["A"].shape == svec["A"].shape
