@@ -172,3 +172,29 @@ class CircleReference:
 @pytest.fixture
 def circle():
     return CircleReference()
+
+
+@pytest.fixture
+def in_process(monkeypatch, capfd):
+    """``run(argv, cwd, **env)``: the CLI's `main` called in this process, as ``python -m
+    fuzzypdc.cli ARGV`` in ``cwd`` would call it (``FUZZYPDC_DEBUG`` unset unless given in
+    ``env``), the result in a `subprocess.CompletedProcess`: its exit code and what reached
+    descriptors 1 and 2.  The process boundary itself is tested in tests/test_cli_boundary.py
+    with real subprocesses."""
+    from fuzzypdc.cli import main
+
+    def run(argv, cwd, **env) -> subprocess.CompletedProcess:
+        with monkeypatch.context() as m:
+            m.chdir(cwd)
+            m.delenv("FUZZYPDC_DEBUG", raising=False)
+            for name, value in env.items():
+                m.setenv(name, value)
+            capfd.readouterr()
+            try:
+                code = main(list(argv))
+            except SystemExit as exc:  # argparse's exit, re-raised by the boundary
+                code = exc.code
+            out, err = capfd.readouterr()
+        return subprocess.CompletedProcess(argv, code, out, err)
+
+    return run

@@ -10,7 +10,6 @@ the other side of each boundary (a value on the edge is accepted, a whole float 
 from __future__ import annotations
 
 import dataclasses
-import subprocess
 
 import numpy as np
 import pytest
@@ -249,23 +248,6 @@ def test_the_setup_builders_refuse_an_edited_config_naming_the_key():
 # --------------------------------------------------------------------------------------------
 
 
-def _cli(*args, cwd, monkeypatch, capfd) -> subprocess.CompletedProcess:
-    """`main` in this process, as ``fuzzypdc ARGS`` in ``cwd`` (the process boundary itself is
-    tests/test_cli_boundary.py's): the exit code and what reached descriptors 1 and 2."""
-    from fuzzypdc.cli import main
-
-    with monkeypatch.context() as m:
-        m.chdir(cwd)
-        m.delenv("FUZZYPDC_DEBUG", raising=False)
-        capfd.readouterr()
-        try:
-            code = main(list(args))
-        except SystemExit as exc:  # argparse's exit, re-raised by the boundary
-            code = exc.code
-        out, err = capfd.readouterr()
-    return subprocess.CompletedProcess(args, code, out, err)
-
-
 CLI_CASES = [
     ("design-decay-nan", "design", [], ["--decay-rate", "nan"], "decay_rate"),
     ("design-decay-negative", "design", [], ["--decay-rate", "-1"], "decay_rate"),
@@ -285,7 +267,7 @@ CLI_CASES = [
     ids=[c[0] for c in CLI_CASES],
 )
 def test_the_cli_refuses_bad_input_with_exit_2_and_no_traceback(
-    tmp_path, command, lines, options, fragment, monkeypatch, capfd
+    tmp_path, command, lines, options, fragment, in_process
 ):
     args = [command, *options]
     if lines:
@@ -294,7 +276,7 @@ def test_the_cli_refuses_bad_input_with_exit_2_and_no_traceback(
         args += ["--config", str(cfg)]
     if command == "run":
         args += ["--out", str(tmp_path / "report")]
-    proc = _cli(*args, cwd=tmp_path, monkeypatch=monkeypatch, capfd=capfd)
+    proc = in_process(args, cwd=tmp_path)  # main() here; the process boundary: test_cli_boundary
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr + proc.stdout
     assert fragment in proc.stderr

@@ -61,29 +61,6 @@ def _fuzzypdc(argv, cwd, **env) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture
-def in_process(monkeypatch, capfd):
-    """``run(argv, cwd)``: `main` called here as ``python -m fuzzypdc.cli`` would call it, the
-    result in a `subprocess.CompletedProcess` (its exit code, and what reached descriptors 1
-    and 2)."""
-
-    def run(argv, cwd, **env) -> subprocess.CompletedProcess:
-        with monkeypatch.context() as m:
-            m.chdir(cwd)
-            m.delenv("FUZZYPDC_DEBUG", raising=False)
-            for name, value in env.items():
-                m.setenv(name, value)
-            capfd.readouterr()
-            try:
-                code = main(list(argv))
-            except SystemExit as exc:  # argparse's exit, re-raised by the boundary
-                code = exc.code
-            out, err = capfd.readouterr()
-        return subprocess.CompletedProcess(argv, code, out, err)
-
-    return run
-
-
-@pytest.fixture
 def files(tmp_path) -> Path:
     """A folder of bad (and a few good) inputs; the command runs in its subfolder ``work``."""
     (tmp_path / "work").mkdir()
