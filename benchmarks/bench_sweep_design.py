@@ -457,32 +457,25 @@ def main(argv=None) -> int:
     n_points = sweeps["figure"]["points"]
     for s in sweeps.values():
         del s["records"]
-    rows.append(
-        {
-            "row": f"design sweep, {n_points} points, {N_WORKERS} workers",
-            "unit": "points/s",
-            "figure": sweeps["figure"],
-            "baseline": sweeps["baseline"],
-            "ratio_baseline_over_figure": (
-                sweeps["baseline"]["elapsed_s"] / sweeps["figure"]["elapsed_s"]
-            ),
-            "target": TARGET_POINTS_PER_S,
-            "met": sweeps["figure"]["points_per_s"] >= TARGET_POINTS_PER_S,
-        }
-    )
-    rows.append(
-        {
-            "row": f"design sweep from a fresh process, {n_points} points, {N_WORKERS} workers",
-            "unit": "points/s",
-            "figure": fresh["figure"],
-            "baseline": fresh["baseline"],
-            "ratio_baseline_over_figure": (
-                fresh["baseline"]["process_s"] / fresh["figure"]["process_s"]
-            ),
-            "target": TARGET_POINTS_PER_S,
-            "met": fresh["figure"]["points_per_s"] >= TARGET_POINTS_PER_S,
-        }
-    )
+    for label, pair, clock in (
+        (f"design sweep, {n_points} points, {N_WORKERS} workers", sweeps, "elapsed_s"),
+        (
+            f"design sweep from a fresh process, {n_points} points, {N_WORKERS} workers",
+            fresh,
+            "process_s",
+        ),
+    ):
+        rows.append(
+            {
+                "row": label,
+                "unit": "points/s",
+                "figure": pair["figure"],
+                "baseline": pair["baseline"],
+                "ratio_baseline_over_figure": pair["baseline"][clock] / pair["figure"][clock],
+                "target": TARGET_POINTS_PER_S,
+                "met": pair["figure"]["points_per_s"] >= TARGET_POINTS_PER_S,
+            }
+        )
 
     head = f"{'row':<42} {'figure':>22} {'baseline':>22} {'speed-up':>9}"
     print(head)

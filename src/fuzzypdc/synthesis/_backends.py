@@ -176,9 +176,13 @@ def _svec_form(constraints, solver: str):
     if kind is None or scaled is None:
         return None
     out = []
-    for con in constraints:
-        Z = con.args[0]
-        out.append(SvecPSD(psd_format_mat(con, kind, scaled) @ cp.vec(Z, order="F"), n=Z.shape[0]))
+    try:
+        for con in constraints:
+            Z = con.args[0]
+            F = psd_format_mat(con, kind, scaled)
+            out.append(SvecPSD(F @ cp.vec(Z, order="F"), n=Z.shape[0]))
+    except Exception:  # noqa: BLE001 -- cvxpy internals of another 1.x: the plain PSD problem
+        return None
     return out
 
 

@@ -664,8 +664,7 @@ def _kron_rules(lo, hi) -> np.ndarray:
     hi = hi.reshape(-1, p)
     h = np.ones((lo.shape[0], 1))
     for j in range(p):
-        g = np.stack([lo[:, j], hi[:, j]], axis=-1)
-        h = (h[:, :, None] * g[:, None, :]).reshape(h.shape[0], -1)
+        h = _times_premise(h, lo[:, j], hi[:, j])
     return h.reshape(lead + (2**p,))
 
 
